@@ -150,7 +150,10 @@ int mw_key_read(mw_reader *r, const mw_topology *t, float *pos);
 #define MW_COEF_MAX ((1 << 28) - 1)
 
 /* Prediction tables derived from the topology alone (the parallelograms
- * across each edge), built once per stream by both sides. */
+ * across each edge), built once per stream by both sides, with the work
+ * memory of the coder (stencils of recent vertex ranges, per-level
+ * buffers) kept from packet to packet. One per encoder or decoder: coding
+ * changes it, so it is not shared between threads. */
 typedef struct mw_coeftables mw_coeftables;
 
 /* MW_OK or MW_ENOMEM; safe on any triangle list mw_topology_build took. */
@@ -167,12 +170,14 @@ typedef struct mw_coefblock {
     uint32_t r0, nvr;
 } mw_coefblock;
 
-int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t,
-                  const mw_coeftables *tab, const mw_coefblock *b);
-/* b->q is the output: count * 3 * nvr values. Safe on untrusted data:
- * MW_ECORRUPT on a bad payload, MW_ENOMEM. */
+int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,
+                  const mw_coefblock *b);
+/* Decodes count * 3 * nvr values into q (b->q is not used) and, per node,
+ * whether any of them is nonzero into nonzero[count]. The values of a node
+ * that is zero throughout are not written: callers skip it by its flag.
+ * Safe on untrusted data: MW_ECORRUPT on a bad payload, MW_ENOMEM. */
 int mw_coef_read(const uint8_t *data, size_t size, mw_profile profile, const mw_topology *t,
-                 const mw_coeftables *tab, const mw_coefblock *b, int32_t *q);
+                 mw_coeftables *tab, const mw_coefblock *b, int32_t *q, uint8_t *nonzero);
 
 /* ---- packet.c: packet syntax ---- */
 

@@ -29,14 +29,44 @@
 
 /* ---- default profile ---- */
 
+/* The temporal weight beta of a level is BETA_BITS signed, in 1/2^BETA_SHIFT. */
+#define BETA_SHIFT 5
+#define BETA_BITS 6
+#define MAX_LEVELS (MW_MAX_LEVEL + 2)
+
 /* Parallelograms: for the vertex at position p, triples (a, b, c) of
  * earlier positions where (p, a, b) is a triangle and c is the vertex
  * across edge (a, b) from p. a + b - c is exact on a linear field. */
 #define MAX_PGRAMS 8
 
+/* Per packet: each vertex's prediction stencil and context neighbours,
+ * restricted to the packet's vertex range. */
+typedef struct stencils {
+    uint32_t r0, nvr;     /* the range it was built for */
+    uint32_t *start;      /* nvr + 1 offsets into pos / w */
+    uint32_t *pos;        /* packet-relative positions, all < the vertex's */
+    int32_t *w;
+    uint32_t *cstart;     /* nvr + 1 offsets into cpos */
+    uint32_t *cpos;
+    uint32_t *crecip;     /* per vertex: 2^16 / (context neighbours), 0 if none */
+} stencils;
+
+/* Stencils of the last few vertex ranges: building one costs more than
+ * coding a sparse node, and a stream uses the same few ranges throughout
+ * (all vertices, or the chunks a large node is split into). */
+#define STENCIL_CACHE 8
+
 struct mw_coeftables {
     uint32_t *pg_start;   /* nv + 1 offsets into pg, in triples */
     uint32_t *pg;         /* 3 per triple */
+    stencils cache[STENCIL_CACHE];
+    unsigned cache_next;
+    /* Work buffers, kept from packet to packet so that coding one does not
+     * fault in fresh pages: one residual and activity buffer per level
+     * (only the level's previous node is looked back at) plus a spare. */
+    int64_t *res[MAX_LEVELS + 1];
+    uint32_t *act[MAX_LEVELS + 1];
+    size_t work_cap;      /* values each of them holds */
 };
 
 typedef struct edge_rec {
@@ -51,10 +81,16 @@ static int cmp_edge(const void *x, const void *y)
     return a->opp < b->opp ? -1 : a->opp > b->opp;
 }
 
+static void stencils_free(stencils *st);
+static void work_release(mw_coeftables *tab);
+
 void mw_coeftables_free(mw_coeftables **tab)
 {
     if (!tab || !*tab)
         return;
+    for (unsigned i = 0; i < STENCIL_CACHE; i++)
+        stencils_free(&(*tab)->cache[i]);
+    work_release(*tab);
     free((*tab)->pg_start);
     free((*tab)->pg);
     free(*tab);
@@ -135,10 +171,6 @@ fail:
 /* mw_topology keeps at most 12 earlier neighbours a vertex */
 #define MAX_NBRS 12
 #define MAX_STENCIL (MAX_NBRS + 3 * MAX_PGRAMS)
-/* The temporal weight beta of a level is BETA_BITS signed, in 1/2^BETA_SHIFT. */
-#define BETA_SHIFT 5
-#define BETA_BITS 6
-#define MAX_LEVELS (MW_MAX_LEVEL + 2)
 /* Magnitude contexts: the bit length of the expected residual magnitude. */
 #define MAG_CTX 12
 
@@ -149,17 +181,6 @@ static inline int64_t round_shift(int64_t v, int s)
     return v >= 0 ? v >> s : -((-v + ((int64_t)1 << s) - 1) >> s);
 }
 
-/* Per packet: each vertex's prediction stencil and context neighbours,
- * restricted to the packet's vertex range. */
-typedef struct stencils {
-    uint32_t *start;      /* nvr + 1 offsets into pos / w */
-    uint32_t *pos;        /* packet-relative positions, all < the vertex's */
-    int32_t *w;
-    uint32_t *cstart;     /* nvr + 1 offsets into cpos */
-    uint32_t *cpos;
-    uint32_t *crecip;     /* per vertex: 2^16 / (context neighbours), 0 if none */
-} stencils;
-
 static void stencils_free(stencils *st)
 {
     free(st->start);
@@ -168,6 +189,14 @@ static void stencils_free(stencils *st)
     free(st->cstart);
     free(st->cpos);
     free(st->crecip);
+    memset(st, 0, sizeof(*st));
+}
+
+/* Shrinks an array built at its worst-case size to what it holds. */
+static void *trim(void *p, size_t bytes)
+{
+    void *q = realloc(p, bytes ? bytes : 1);
+    return q ? q : p;
 }
 
 static int stencils_build(stencils *st, const mw_topology *t, const mw_coeftables *tab,
@@ -233,7 +262,101 @@ static int stencils_build(stencils *st, const mw_topology *t, const mw_coeftable
     }
     st->start[nvr] = (uint32_t)n;
     st->cstart[nvr] = (uint32_t)nc;
+    st->pos = trim(st->pos, n * sizeof(*st->pos));
+    st->w = trim(st->w, n * sizeof(*st->w));
+    st->cpos = trim(st->cpos, nc * sizeof(*st->cpos));
+    st->r0 = r0;
+    st->nvr = nvr;
     return MW_OK;
+}
+
+/* The stencils of vertex range [r0, r0 + nvr), from the cache or built
+ * into it (replacing the oldest entry). NULL when out of memory. */
+static const stencils *get_stencils(mw_coeftables *tab, const mw_topology *t, uint32_t r0,
+                                    uint32_t nvr)
+{
+    for (unsigned i = 0; i < STENCIL_CACHE; i++)
+        if (tab->cache[i].start && tab->cache[i].r0 == r0 && tab->cache[i].nvr == nvr)
+            return &tab->cache[i];
+    stencils *st = &tab->cache[tab->cache_next];
+    tab->cache_next = (tab->cache_next + 1) % STENCIL_CACHE;
+    stencils_free(st);
+    return stencils_build(st, t, tab, r0, nvr) < 0 ? NULL : st;
+}
+
+/* Makes every work buffer hold at least per values. */
+static int work_reserve(mw_coeftables *tab, size_t per)
+{
+    if (per <= tab->work_cap)
+        return MW_OK;
+    for (int l = 0; l <= MAX_LEVELS; l++) {
+        free(tab->res[l]);
+        free(tab->act[l]);
+        tab->res[l] = malloc(per * sizeof(*tab->res[l]));
+        tab->act[l] = malloc(per * sizeof(*tab->act[l]));
+        if (!tab->res[l] || !tab->act[l]) {
+            tab->work_cap = 0;
+            return MW_ENOMEM;
+        }
+    }
+    tab->work_cap = per;
+    return MW_OK;
+}
+
+static void work_release(mw_coeftables *tab)
+{
+    for (int l = 0; l <= MAX_LEVELS; l++) {
+        free(tab->res[l]);
+        free(tab->act[l]);
+        tab->res[l] = NULL;
+        tab->act[l] = NULL;
+    }
+    tab->work_cap = 0;
+}
+
+/* What each level last saw as a coder walks a packet: the buffer with the
+ * previous node's residuals and activities, or none when that node was zero
+ * throughout (which predicts and conditions exactly as zero buffers
+ * would), and whether there was a previous node at all (a level's weight is
+ * sent at its first nonzero node that has one). Buffers come from the
+ * tables' pool: one per level in use plus the one being filled. */
+typedef struct level_track {
+    mw_coeftables *tab;
+    int cur[MAX_LEVELS];
+    int seen[MAX_LEVELS];
+    int free_list[MAX_LEVELS + 1];
+    int nfree;
+} level_track;
+
+static void track_init(level_track *tr, mw_coeftables *tab)
+{
+    tr->tab = tab;
+    for (int l = 0; l < MAX_LEVELS; l++) {
+        tr->cur[l] = -1;
+        tr->seen[l] = 0;
+    }
+    tr->nfree = MAX_LEVELS + 1;
+    for (int i = 0; i <= MAX_LEVELS; i++)
+        tr->free_list[i] = i;
+}
+
+/* Node of level l, zero throughout or not: returns the buffer index to fill
+ * (-1 for a zero node) after noting the previous node's (*prev, -1 if none
+ * or zero) and whether one existed (*had). Call track_done after use. */
+static int track_begin(level_track *tr, int l, int nonzero, int *prev, int *had)
+{
+    *prev = tr->cur[l];
+    *had = tr->seen[l];
+    return nonzero ? tr->free_list[--tr->nfree] : -1;
+}
+
+/* The node just coded (buffer slot, or -1) becomes its level's previous. */
+static void track_done(level_track *tr, int l, int slot)
+{
+    if (tr->cur[l] >= 0)
+        tr->free_list[tr->nfree++] = tr->cur[l];
+    tr->cur[l] = slot;
+    tr->seen[l] = 1;
 }
 
 typedef struct coef_models {
@@ -312,205 +435,173 @@ static inline int context(uint32_t nbr, const uint32_t *act, const uint32_t *pac
     return k < MAG_CTX ? k : MAG_CTX - 1;
 }
 
-/* Work buffers of one packet. */
-typedef struct coef_work {
-    stencils st;
-    int64_t *res;   /* count * per: spatial residuals */
-    uint32_t *act;  /* count * per: min(|e|, 2^16) */
-    coef_models m;
-} coef_work;
-
-static void work_free(coef_work *wk)
-{
-    stencils_free(&wk->st);
-    free(wk->res);
-    free(wk->act);
-}
-
-/* whole: residual and activity buffers for every node of the packet (the
- * encoder fits its temporal weights over all of them first); without, the
- * caller keeps its own per-level buffers. */
-static int work_init(coef_work *wk, const mw_topology *t, const mw_coeftables *tab,
-                     const mw_coefblock *b, int whole)
-{
-    size_t per = (size_t)b->nvr * 3, total = whole ? per * b->count : 0;
-    wk->res = NULL;
-    wk->act = NULL;
-    if (stencils_build(&wk->st, t, tab, b->r0, b->nvr) < 0)
-        return MW_ENOMEM;
-    wk->res = malloc((total + 1) * sizeof(*wk->res));
-    wk->act = malloc((total + 1) * sizeof(*wk->act));
-    if (!wk->res || !wk->act) {
-        work_free(wk);
-        return MW_ENOMEM;
-    }
-    models_init(&wk->m);
-    return MW_OK;
-}
-
 #define ACT_MAX 65536u
 
-static int rc_write(mw_bytes *w, const mw_topology *t, const mw_coeftables *tab,
-                    const mw_coefblock *b)
+static int level_of(const mw_coefblock *b, uint32_t k)
 {
-    coef_work *wk = malloc(sizeof(*wk));
-    if (!wk)
-        return MW_ENOMEM;
-    if (work_init(wk, t, tab, b, 1) < 0) {
-        free(wk);
-        return MW_ENOMEM;
+    return b->level[k] < MAX_LEVELS ? b->level[k] : MAX_LEVELS - 1;
+}
+
+static int node_any(const int32_t *q, size_t per)
+{
+    for (size_t i = 0; i < per; i++)
+        if (q[i])
+            return 1;
+    return 0;
+}
+
+/* Spatial residuals of the nvr vertices of node values q. */
+static void spatial_residuals(const stencils *st, const int32_t *q, uint32_t nvr, int64_t *res)
+{
+    for (uint32_t r = 0; r < nvr; r++) {
+        int64_t sp[3];
+        spatial3(st, q, r, sp);
+        for (int a = 0; a < 3; a++)
+            res[3 * (size_t)r + a] = q[3 * (size_t)r + a] - sp[a];
     }
-    coef_models *m = &wk->m;
+}
+
+static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const mw_coefblock *b)
+{
     size_t per = (size_t)b->nvr * 3;
-    /* Spatial residuals of every node, then each level's temporal weight
-     * by least squares over the packet's pairs of consecutive nodes. */
-    int last[MAX_LEVELS], beta[MAX_LEVELS], beta_sent[MAX_LEVELS];
+    const stencils *st = get_stencils(tab, t, b->r0, b->nvr);
+    if (!st || work_reserve(tab, per) < 0)
+        return MW_ENOMEM;
+    uint8_t *any = malloc(b->count + 1);
+    if (!any)
+        return MW_ENOMEM;
+    for (uint32_t k = 0; k < b->count; k++)
+        any[k] = (uint8_t)node_any(b->q + k * per, per);
+    /* First pass: each level's temporal weight, by least squares over the
+     * packet's pairs of consecutive nonzero nodes of that level. The
+     * residuals are computed again while coding rather than kept for every
+     * node: the packet's memory stays a few nodes' worth. */
+    int beta[MAX_LEVELS], beta_sent[MAX_LEVELS];
     double sxy[MAX_LEVELS] = {0}, sxx[MAX_LEVELS] = {0};
-    for (int l = 0; l < MAX_LEVELS; l++)
-        last[l] = -1;
+    level_track tr;
+    track_init(&tr, tab);
     for (uint32_t k = 0; k < b->count; k++) {
-        const int32_t *q = b->q + k * per;
-        int64_t *res = wk->res + k * per;
-        for (uint32_t r = 0; r < b->nvr; r++) {
-            int64_t sp[3];
-            spatial3(&wk->st, q, r, sp);
-            for (int a = 0; a < 3; a++)
-                res[3 * (size_t)r + a] = q[3 * (size_t)r + a] - sp[a];
-        }
-        int l = b->level[k] < MAX_LEVELS ? b->level[k] : MAX_LEVELS - 1;
-        if (last[l] >= 0) {
-            const int64_t *pres = wk->res + (size_t)last[l] * per;
+        int l = level_of(b, k), prev, had;
+        int slot = track_begin(&tr, l, any[k], &prev, &had);
+        if (slot >= 0)
+            spatial_residuals(st, b->q + k * per, b->nvr, tab->res[slot]);
+        /* A zero node after a nonzero one still counts its pair (the fit
+         * is pulled toward 0, as it should be). */
+        if (prev >= 0) {
+            const int64_t *pres = tab->res[prev], *res = slot >= 0 ? tab->res[slot] : NULL;
             for (size_t i = 0; i < per; i++) {
-                sxy[l] += (double)res[i] * (double)pres[i];
+                if (res)
+                    sxy[l] += (double)res[i] * (double)pres[i];
                 sxx[l] += (double)pres[i] * (double)pres[i];
             }
         }
-        last[l] = (int)k;
+        track_done(&tr, l, slot);
     }
     for (int l = 0; l < MAX_LEVELS; l++) {
         double bq = sxx[l] > 0 ? floor(sxy[l] / sxx[l] * (1 << BETA_SHIFT) + 0.5) : 0;
         int lim = 1 << (BETA_BITS - 1);
         beta[l] = bq < -lim ? -lim : bq > lim - 1 ? lim - 1 : (int)bq;
         beta_sent[l] = 0;
-        last[l] = -1;
     }
+    coef_models m;
+    models_init(&m);
     mw_rc_enc rc;
     mw_rc_enc_init(&rc);
+    track_init(&tr, tab);
     for (uint32_t k = 0; k < b->count; k++) {
-        const int32_t *q = b->q + k * per;
-        const int64_t *res = wk->res + k * per;
-        uint32_t *act = wk->act + k * per;
-        int l = b->level[k] < MAX_LEVELS ? b->level[k] : MAX_LEVELS - 1;
-        int prev = last[l];
-        last[l] = (int)k;
-        int any = 0;
-        for (size_t i = 0; i < per && !any; i++)
-            any = q[i] != 0;
-        mw_rc_encode_bit(&rc, &m->node_nonzero, any);
-        if (!any) {
-            memset(act, 0, per * sizeof(*act));
+        int l = level_of(b, k), prev, had;
+        int slot = track_begin(&tr, l, any[k], &prev, &had);
+        mw_rc_encode_bit(&rc, &m.node_nonzero, any[k]);
+        if (slot < 0) {
+            track_done(&tr, l, slot);
             continue;
         }
-        if (prev >= 0 && !beta_sent[l]) {
+        if (had && !beta_sent[l]) {
             mw_rc_encode_bypass(&rc, (uint32_t)(beta[l] + (1 << (BETA_BITS - 1))), BETA_BITS);
             beta_sent[l] = 1;
         }
-        const int64_t *pres = prev >= 0 ? wk->res + (size_t)prev * per : NULL;
-        const uint32_t *pact = prev >= 0 ? wk->act + (size_t)prev * per : NULL;
+        int64_t *res = tab->res[slot];
+        uint32_t *act = tab->act[slot];
+        spatial_residuals(st, b->q + k * per, b->nvr, res);
+        const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
+        const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr; r++) {
             uint32_t na[3];
-            nbr_activity(&wk->st, act, r, na);
+            nbr_activity(st, act, r, na);
             for (int a = 0; a < 3; a++) {
                 size_t i = 3 * (size_t)r + a;
                 int64_t tp = pres ? round_shift(beta[l] * pres[i], BETA_SHIFT) : 0;
                 int64_t e = res[i] - tp;
                 int ctx = context(na[a], act, pact, i, a);
-                mw_rc_encode_bit(&rc, &m->zero[ctx], e != 0);
+                mw_rc_encode_bit(&rc, &m.zero[ctx], e != 0);
                 uint64_t mag = (uint64_t)(e < 0 ? -e : e);
                 act[i] = mag < ACT_MAX ? (uint32_t)mag : ACT_MAX;
                 if (!e)
                     continue;
-                mw_rc_encode_bit(&rc, &m->sign[tp < 0 ? 0 : tp == 0 ? 1 : 2], e < 0);
-                mw_rc_encode_uint(&rc, &m->mag[ctx], (uint32_t)(mag - 1));
+                mw_rc_encode_bit(&rc, &m.sign[tp < 0 ? 0 : tp == 0 ? 1 : 2], e < 0);
+                mw_rc_encode_uint(&rc, &m.mag[ctx], (uint32_t)(mag - 1));
             }
         }
+        track_done(&tr, l, slot);
     }
+    free(any);
     int err = mw_rc_enc_finish(&rc) < 0 ? MW_ENOMEM : MW_OK;
     if (err == MW_OK)
         mw_bytes_put(w, rc.buf, rc.size);
     mw_rc_enc_free(&rc);
-    work_free(wk);
-    free(wk);
     return err ? err : (w->error ? MW_ENOMEM : MW_OK);
 }
 
-static int rc_read(const uint8_t *data, size_t size, const mw_topology *t,
-                   const mw_coeftables *tab, const mw_coefblock *b, int32_t *out)
+static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_coeftables *tab,
+                   const mw_coefblock *b, int32_t *out, uint8_t *nonzero)
 {
-    coef_work *wk = malloc(sizeof(*wk));
-    if (!wk)
+    size_t per = (size_t)b->nvr * 3;
+    const stencils *st = get_stencils(tab, t, b->r0, b->nvr);
+    if (!st || work_reserve(tab, per) < 0)
         return MW_ENOMEM;
-    if (work_init(wk, t, tab, b, 0) < 0) {
-        free(wk);
-        return MW_ENOMEM;
-    }
-    coef_models *m = &wk->m;
+    coef_models m;
+    models_init(&m);
     mw_rc_dec rc;
     mw_rc_dec_init(&rc, data, size);
-    size_t per = (size_t)b->nvr * 3;
     int beta[MAX_LEVELS], beta_sent[MAX_LEVELS];
-    /* Only the level's previous node is ever looked back at: keep one
-     * residual/activity pair per level plus a spare, not one per node, so
-     * that the work memory does not grow with the packet's node count. */
-    int64_t *lres[MAX_LEVELS] = {0}, *spare_res = NULL;
-    uint32_t *lact[MAX_LEVELS] = {0}, *spare_act = NULL;
     for (int l = 0; l < MAX_LEVELS; l++)
         beta[l] = beta_sent[l] = 0;
+    level_track tr;
+    track_init(&tr, tab);
     int err = MW_OK;
     for (uint32_t k = 0; k < b->count && err == MW_OK; k++) {
         int32_t *q = out + k * per;
-        int l = b->level[k] < MAX_LEVELS ? b->level[k] : MAX_LEVELS - 1;
-        if (!spare_res) {
-            spare_res = malloc((per + 1) * sizeof(*spare_res));
-            spare_act = malloc((per + 1) * sizeof(*spare_act));
-            if (!spare_res || !spare_act) {
-                err = MW_ENOMEM;
-                break;
-            }
-        }
-        int64_t *res = spare_res;
-        uint32_t *act = spare_act;
-        const int64_t *pres = lres[l];
-        const uint32_t *pact = lact[l];
-        /* This node becomes the level's previous one; the old one is spare. */
-        spare_res = lres[l];
-        spare_act = lact[l];
-        lres[l] = res;
-        lact[l] = act;
-        if (!mw_rc_decode_bit(&rc, &m->node_nonzero)) {
-            memset(q, 0, per * sizeof(*q));
-            memset(res, 0, per * sizeof(*res));
-            memset(act, 0, per * sizeof(*act));
+        int l = level_of(b, k), prev, had;
+        int any = mw_rc_decode_bit(&rc, &m.node_nonzero);
+        int slot = track_begin(&tr, l, any, &prev, &had);
+        nonzero[k] = (uint8_t)any;
+        /* A zero node's values are left as they are: the caller skips it. */
+        if (slot < 0) {
+            track_done(&tr, l, slot);
             continue;
         }
-        if (pres && !beta_sent[l]) {
+        if (had && !beta_sent[l]) {
             beta[l] = (int)mw_rc_decode_bypass(&rc, BETA_BITS) - (1 << (BETA_BITS - 1));
             beta_sent[l] = 1;
         }
+        int64_t *res = tab->res[slot];
+        uint32_t *act = tab->act[slot];
+        const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
+        const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr && err == MW_OK; r++) {
             int64_t sp[3];
             uint32_t na[3];
-            spatial3(&wk->st, q, r, sp);
-            nbr_activity(&wk->st, act, r, na);
+            spatial3(st, q, r, sp);
+            nbr_activity(st, act, r, na);
             for (int a = 0; a < 3; a++) {
                 size_t i = 3 * (size_t)r + a;
                 int64_t tp = pres ? round_shift(beta[l] * pres[i], BETA_SHIFT) : 0;
                 int ctx = context(na[a], act, pact, i, a);
                 int64_t e = 0;
                 uint32_t mag = 0;
-                if (mw_rc_decode_bit(&rc, &m->zero[ctx])) {
-                    int neg = mw_rc_decode_bit(&rc, &m->sign[tp < 0 ? 0 : tp == 0 ? 1 : 2]);
-                    mag = mw_rc_decode_uint(&rc, &m->mag[ctx]);
+                if (mw_rc_decode_bit(&rc, &m.zero[ctx])) {
+                    int neg = mw_rc_decode_bit(&rc, &m.sign[tp < 0 ? 0 : tp == 0 ? 1 : 2]);
+                    mag = mw_rc_decode_uint(&rc, &m.mag[ctx]);
                     e = neg ? -(int64_t)mag - 1 : (int64_t)mag + 1;
                     mag++;
                 }
@@ -528,17 +619,10 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t,
             if (rc.error)
                 err = MW_ECORRUPT;
         }
+        track_done(&tr, l, slot);
     }
     if (err == MW_OK && rc.error)
         err = MW_ECORRUPT;
-    for (int l = 0; l < MAX_LEVELS; l++) {
-        free(lres[l]);
-        free(lact[l]);
-    }
-    free(spare_res);
-    free(spare_act);
-    work_free(wk);
-    free(wk);
     return err;
 }
 
@@ -619,17 +703,22 @@ static int huff_read(const uint8_t *data, size_t size, uint32_t count, uint32_t 
     return err;
 }
 
-int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t,
-                  const mw_coeftables *tab, const mw_coefblock *b)
+int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,
+                  const mw_coefblock *b)
 {
     return profile == MW_PROFILE_PAPER ? huff_write(w, b) : rc_write(w, t, tab, b);
 }
 
 int mw_coef_read(const uint8_t *data, size_t size, mw_profile profile, const mw_topology *t,
-                 const mw_coeftables *tab, const mw_coefblock *b, int32_t *q)
+                 mw_coeftables *tab, const mw_coefblock *b, int32_t *q, uint8_t *nonzero)
 {
     if ((uint64_t)b->r0 + b->nvr > t->nv)
         return MW_ECORRUPT;
-    return profile == MW_PROFILE_PAPER ? huff_read(data, size, b->count, b->nvr, q)
-                                       : rc_read(data, size, t, tab, b, q);
+    if (profile != MW_PROFILE_PAPER)
+        return rc_read(data, size, t, tab, b, q, nonzero);
+    int err = huff_read(data, size, b->count, b->nvr, q);
+    size_t per = (size_t)b->nvr * 3;
+    for (uint32_t k = 0; k < b->count && err == MW_OK; k++)
+        nonzero[k] = (uint8_t)node_any(q + k * per, per);
+    return err;
 }

@@ -11,6 +11,11 @@
  *    nodes count as zero), which is the "play" strategy, and a complete frame
  *    is summed over the same terms in the same order whatever else arrived,
  *    so it is bit-identical in every decode.
+ * A node's values are held in blocks of BLOCK_VERTS vertices, and a block
+ * that is zero throughout is not held at all: a frame is summed block by
+ * block (the block of output stays in cache while every term is added to
+ * it) over the blocks that exist, so that the work and the memory follow
+ * the coefficients that are nonzero, not V x nodes.
  * Integrating pre-filters (velocity, acceleration) keep a running sum,
  * advanced over complete frames only; a best-effort frame ahead of it sums
  * the best-effort samples from there.
@@ -21,13 +26,25 @@
 
 #include "codec.h"
 
+/* Vertices per block of node values: 3 KiB of floats, small enough that an
+ * output block and the block being added stay in L1. */
+#define BLOCK_VERTS 256
+#define BLOCK_VALUES (BLOCK_VERTS * 3)
+/* Complete frames are summed up to BATCH_FRAMES at a time, block by block,
+ * so that a block of a node is fetched from memory once for all the frames
+ * of the batch that use it, not once per frame: the sums are bound by
+ * memory bandwidth. The batch buffer is kept under BATCH_BYTES. */
+#define BATCH_FRAMES 8
+#define BATCH_BYTES ((size_t)16 << 20)
+
 typedef struct dseg {
     uint32_t index;
     uint64_t start;
     uint32_t n;
     const mw_layout *L;
     float *key;           /* traversal order; NULL until known */
-    float **coef;         /* per node: 3V dequantised values, or NULL */
+    float ***coef;        /* per node: its blocks of dequantised values (NULL
+                             when zero), or NULL when the node is zero so far */
     uint32_t *received;   /* per node: vertices received */
     uint8_t **vmask;      /* per node: received vertex positions (bitmap) */
     uint32_t complete_ptr;/* first entry of L->by_start not yet complete */
@@ -77,6 +94,12 @@ struct mw_decoder {
     double *tmp_p, *tmp_v;
     int32_t *qbuf;
     size_t qcap;
+    uint32_t nblocks;     /* blocks of BLOCK_VERTS vertices in a node */
+    float *batch;         /* batch_frames frames of whole blocks, traversal order */
+    uint32_t batch_frames;
+    uint64_t batch_first; /* absolute frame of batch[0] */
+    uint32_t batch_count; /* frames held; 0: none */
+    void *free_blocks;    /* released blocks, linked through their first bytes */
 };
 
 void mw_decoder_default_settings(mw_decoder_settings *s)
@@ -101,15 +124,59 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
     return MW_OK;
 }
 
+/* ---- blocks of node values ---- */
+
+static float *block_get(mw_decoder *d)
+{
+    void *b = d->free_blocks;
+    if (b) {
+        memcpy(&d->free_blocks, b, sizeof(void *));
+        return b;
+    }
+    return malloc(BLOCK_VALUES * sizeof(float));
+}
+
+static void block_put(mw_decoder *d, float *b)
+{
+    memcpy(b, &d->free_blocks, sizeof(void *));
+    d->free_blocks = b;
+}
+
+static void blocks_drain(mw_decoder *d)
+{
+    while (d->free_blocks) {
+        void *b = d->free_blocks;
+        memcpy(&d->free_blocks, b, sizeof(void *));
+        free(b);
+    }
+}
+
+/* Returns node i's blocks to the pool. */
+static void node_release(mw_decoder *d, dseg *g, uint32_t i)
+{
+    float **blocks = g->coef[i];
+    if (!blocks)
+        return;
+    for (uint32_t b = 0; b < d->nblocks; b++)
+        if (blocks[b]) {
+            block_put(d, blocks[b]);
+            d->mem -= BLOCK_VALUES * sizeof(float);
+        }
+    d->mem -= d->nblocks * sizeof(*blocks);
+    free(blocks);
+    g->coef[i] = NULL;
+}
+
 static void seg_free(mw_decoder *d, dseg *g)
 {
     if (!g)
         return;
+    /* Batched frames are the segment's; they go with it. */
+    if (d->batch_count && d->batch_first >= g->start && d->batch_first < g->start + g->n)
+        d->batch_count = 0;
     if (g->coef)
         for (uint32_t i = 0; i < g->L->count; i++) {
-            if (g->coef[i])
-                d->mem -= d->nch * sizeof(float);
-            free(g->coef[i]);
+            node_release(d, g, i);
             free(g->vmask[i]);
         }
     free(g->coef);
@@ -132,6 +199,7 @@ static void drop_segments(mw_decoder *d)
 static void drop_header(mw_decoder *d)
 {
     drop_segments(d);
+    blocks_drain(d);
     for (unsigned i = 0; i < MAX_LAYOUTS; i++) {
         mw_layout_free(&d->layouts[i].L);
         d->layouts[i].n = 0;
@@ -142,6 +210,9 @@ static void drop_header(mw_decoder *d)
     free(d->tris);
     free(d->key0);
     free(d->frame);
+    free(d->batch);
+    d->batch = NULL;
+    d->batch_count = 0;
     free(d->last);
     free(d->tmp_p);
     free(d->tmp_v);
@@ -158,6 +229,7 @@ void mw_decoder_reset(mw_decoder *d)
     if (!d)
         return;
     drop_segments(d);
+    d->batch_count = 0;
     d->out_set = 0;
     d->out_pos = 0;
     d->complete = 0;
@@ -174,6 +246,7 @@ void mw_decoder_close(mw_decoder **pd)
     drop_header(d);
     free(d->segs);
     free(d->qbuf);
+    blocks_drain(d);
     free(d);
     *pd = NULL;
 }
@@ -196,10 +269,16 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
     d->header_bytes = malloc(size);
     d->tris = malloc(((size_t)h.nt * 3 + 1) * sizeof(*d->tris));
     d->nch = (size_t)h.nv * 3;
+    d->nblocks = (h.nv + BLOCK_VERTS - 1) / BLOCK_VERTS;
     d->key0 = malloc(d->nch * sizeof(float));
-    d->frame = malloc(d->nch * sizeof(float));
+    size_t frame_bytes = (size_t)d->nblocks * BLOCK_VALUES * sizeof(float);
+    d->frame = malloc(frame_bytes);
+    d->batch_frames = BATCH_BYTES / frame_bytes;
+    d->batch_frames = d->batch_frames > BATCH_FRAMES ? BATCH_FRAMES
+                    : d->batch_frames < 1 ? 1 : d->batch_frames;
+    d->batch = malloc(frame_bytes * d->batch_frames);
     d->last = malloc(d->nch * sizeof(float));
-    if (!d->header_bytes || !d->tris || !d->key0 || !d->frame || !d->last) {
+    if (!d->header_bytes || !d->tris || !d->key0 || !d->frame || !d->batch || !d->last) {
         drop_header(d);
         return MW_ENOMEM;
     }
@@ -395,6 +474,43 @@ static void update_complete(mw_decoder *d)
         d->complete = cur;
 }
 
+/* Stores node i's dequantised values q (vertex positions r0 .. r0 + nvr)
+ * in its blocks, creating those that the values make nonzero. */
+static int store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, uint32_t r0,
+                        uint32_t nvr, double step)
+{
+    if (!g->coef[i]) {
+        if (!(g->coef[i] = calloc(d->nblocks, sizeof(*g->coef[i]))))
+            return MW_ENOMEM;
+        d->mem += d->nblocks * sizeof(*g->coef[i]);
+    }
+    float **blocks = g->coef[i];
+    for (uint32_t r = r0; r < r0 + nvr;) {
+        uint32_t b = r / BLOCK_VERTS, end = (b + 1) * BLOCK_VERTS;
+        if (end > r0 + nvr)
+            end = r0 + nvr;
+        const int32_t *src = q + (size_t)(r - r0) * 3;
+        size_t cnt = (size_t)(end - r) * 3;
+        int any = 0;
+        for (size_t c = 0; c < cnt && !any; c++)
+            any = src[c] != 0;
+        if (any && !blocks[b]) {
+            if (!(blocks[b] = block_get(d)))
+                return MW_ENOMEM;
+            memset(blocks[b], 0, BLOCK_VALUES * sizeof(float));
+            d->mem += BLOCK_VALUES * sizeof(float);
+        }
+        /* Written when nonzero, or over values of an earlier copy. */
+        if (blocks[b]) {
+            float *dst = blocks[b] + (size_t)(r % BLOCK_VERTS) * 3;
+            for (size_t c = 0; c < cnt; c++)
+                dst[c] = (float)(src[c] * step);
+        }
+        r = end;
+    }
+    return MW_OK;
+}
+
 static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
 {
     const mw_layout *L = g->L;
@@ -402,10 +518,11 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
         (uint64_t)p->vtx_first + p->vtx_count > d->h.nv)
         return MW_ECORRUPT;
     size_t per = (size_t)p->vtx_count * 3, need = per * p->node_count;
-    uint64_t newmem = 0;
-    for (uint32_t k = 0; k < p->node_count; k++)
-        if (!g->coef[p->node_first + k])
-            newmem += d->nch * sizeof(float) + ((uint64_t)d->h.nv + 7) / 8;
+    /* The worst case this packet could add: every block of its nodes. */
+    uint64_t blocks_touched = ((uint64_t)p->vtx_count + BLOCK_VERTS - 1) / BLOCK_VERTS + 1;
+    uint64_t newmem = (uint64_t)p->node_count *
+        (blocks_touched * BLOCK_VALUES * sizeof(float) + d->nblocks * sizeof(float *) +
+         ((uint64_t)d->h.nv + 7) / 8);
     if (d->mem + newmem + need * sizeof(int32_t) > d->s.max_memory)
         return MW_ELIMIT;
     if (need > d->qcap) {
@@ -415,41 +532,38 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
         if (!d->qbuf)
             return MW_ENOMEM;
     }
-    uint8_t *level = malloc(p->node_count);
+    uint8_t *level = malloc(2 * (size_t)p->node_count + 1);
     if (!level)
         return MW_ENOMEM;
+    uint8_t *nonzero = level + p->node_count;
     for (uint32_t k = 0; k < p->node_count; k++)
         level[k] = (uint8_t)L->nodes[p->node_first + k].level;
     mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count};
-    int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk, d->qbuf);
-    free(level);
-    if (err < 0)
-        return err;
-    for (uint32_t k = 0; k < p->node_count; k++) {
+    int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk, d->qbuf,
+                           nonzero);
+    for (uint32_t k = 0; k < p->node_count && err == MW_OK; k++) {
         uint32_t i = p->node_first + k;
         if (L->nodes[i].se < g->freed_below) {
             g->received[i] = d->h.nv; /* output is already past it */
             continue;
         }
-        const int32_t *q = d->qbuf + (size_t)k * per;
-        int any = 0;
-        for (size_t c = 0; c < per && !any; c++)
-            any = q[c] != 0;
-        if (!g->vmask[i] && !(g->vmask[i] = calloc(((size_t)d->h.nv + 7) / 8, 1)))
-            return MW_ENOMEM;
+        if (!g->vmask[i] && !(g->vmask[i] = calloc(((size_t)d->h.nv + 7) / 8, 1))) {
+            err = MW_ENOMEM;
+            break;
+        }
         /* Zeros are not stored: a node that is zero so far costs only its
          * bitmap, and most fine nodes of smooth motion are zero throughout.
-         * A missing node and a zero one sum alike (both are skipped). */
-        if (any && !g->coef[i]) {
-            if (!(g->coef[i] = calloc(d->nch, sizeof(float))))
-                return MW_ENOMEM;
-            d->mem += d->nch * sizeof(float);
-        }
-        if (any) {
-            double step = d->h.profile == MW_PROFILE_PAPER ? p->step : mw_node_step(p->step, L->norm[i]);
-            float *dst = g->coef[i] + (size_t)p->vtx_first * 3;
-            for (size_t c = 0; c < per; c++)
-                dst[c] = (float)(q[c] * step);
+         * A missing node and a zero one sum alike (both are skipped). A
+         * zero copy of a range already held as nonzero rewrites it. */
+        if (nonzero[k] || g->coef[i]) {
+            double step = d->h.profile == MW_PROFILE_PAPER ? p->step
+                                                           : mw_node_step(p->step, L->norm[i]);
+            if (!nonzero[k])
+                memset(d->qbuf + (size_t)k * per, 0, per * sizeof(int32_t));
+            err = store_values(d, g, i, d->qbuf + (size_t)k * per, p->vtx_first, p->vtx_count,
+                               step);
+            if (err < 0)
+                break;
         }
         for (uint32_t r = p->vtx_first; r < p->vtx_first + p->vtx_count; r++)
             if (!(g->vmask[i][r >> 3] & (1u << (r & 7)))) {
@@ -457,6 +571,9 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
                 g->received[i]++;
             }
     }
+    free(level);
+    if (err < 0)
+        return err;
     while (g->complete_ptr < L->count && g->received[L->by_start[g->complete_ptr]] == d->h.nv)
         g->complete_ptr++;
     return MW_OK;
@@ -532,24 +649,47 @@ uint64_t mw_decoder_frames_known(const mw_decoder *d)
     return known > d->complete ? known : d->complete;
 }
 
-/* out += w * c over n values: the decoder's hot loop. restrict lets the
- * compiler vectorise it across vertices without alias checks. */
-static void axpy(float *restrict out, const float *restrict c, float w, size_t n)
+/* out += w * c over a block: the decoder's hot loop. A constant count and
+ * restrict let the compiler vectorise it, even at -O2, with no alias
+ * checks and no remainder loop. */
+static void axpy_block(float *restrict out, const float *restrict c, float w)
 {
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < BLOCK_VALUES; i++)
         out[i] += w * c[i];
 }
 
-/* The pre-filtered sample of frame t (segment-relative) from the nodes held,
- * added to out (3V values, traversal order). */
-static void add_sample(const dseg *g, uint32_t t, float *out, size_t nch)
+/* For the F frames t .. t + F - 1 (segment-relative): out[f] = base + the
+ * pre-filtered sample of frame t + f from the nodes held (3V values in
+ * traversal order, out[f] at f * stride; base NULL for zero), block by
+ * block (out has room for whole blocks). Each frame's terms are added in
+ * the same order for every value, so a sum does not depend on which
+ * blocks exist or on F. */
+static void add_samples(const mw_decoder *d, const dseg *g, uint32_t t, uint32_t F,
+                        const float *base, float *out, size_t stride)
 {
     const mw_layout *L = g->L;
-    for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++) {
-        const float *c = g->coef[L->terms[k].node];
-        if (c)
-            axpy(out, c, L->terms[k].weight, nch);
+    for (uint32_t b = 0; b < d->nblocks; b++) {
+        size_t off = (size_t)b * BLOCK_VALUES;
+        size_t cnt = d->nch - off < BLOCK_VALUES ? d->nch - off : BLOCK_VALUES;
+        for (uint32_t f = 0; f < F; f++) {
+            float *o = out + f * stride + off;
+            if (base)
+                memcpy(o, base + off, cnt * sizeof(float));
+            else
+                memset(o, 0, cnt * sizeof(float));
+            for (uint32_t k = L->frame_start[t + f]; k < L->frame_start[t + f + 1]; k++) {
+                float **blocks = g->coef[L->terms[k].node];
+                if (blocks && blocks[b])
+                    axpy_block(o, blocks[b], L->terms[k].weight);
+            }
+        }
     }
+}
+
+static void add_sample(const mw_decoder *d, const dseg *g, uint32_t t, const float *base,
+                       float *out)
+{
+    add_samples(d, g, t, 1, base, out, 0);
 }
 
 /* Integrates one sample into (p, v) for the segment's pre-filter. */
@@ -566,28 +706,40 @@ static void integrate(mw_prefilter pf, double *p, double *v, const float *x, siz
     }
 }
 
-static int build_frame(mw_decoder *d, dseg *g, uint32_t t)
+/* Frame t of segment g in traversal order, or NULL when out of memory. */
+static const float *build_frame(mw_decoder *d, dseg *g, uint32_t t)
 {
     size_t nch = d->nch;
     if (d->h.prefilter == MW_PREFILTER_POSITION) {
-        memcpy(d->frame, g->key, nch * sizeof(float));
-        add_sample(g, t, d->frame, nch);
-        return MW_OK;
+        size_t stride = (size_t)d->nblocks * BLOCK_VALUES;
+        uint64_t abs = g->start + t;
+        if (d->batch_count && abs >= d->batch_first && abs < d->batch_first + d->batch_count)
+            return d->batch + (abs - d->batch_first) * stride;
+        uint32_t complete = seg_complete(g);
+        if (t >= complete) {
+            add_sample(d, g, t, g->key, d->frame);
+            return d->frame;
+        }
+        /* Complete frames never change: sum a batch of them ahead. */
+        uint32_t F = complete - t < d->batch_frames ? complete - t : d->batch_frames;
+        add_samples(d, g, t, F, g->key, d->batch, stride);
+        d->batch_first = abs;
+        d->batch_count = F;
+        return d->batch;
     }
     mw_prefilter pf = d->h.prefilter;
     if (!g->acc_p) {
         g->acc_p = malloc(nch * sizeof(double));
         g->acc_v = calloc(nch, sizeof(double));
         if (!g->acc_p || !g->acc_v)
-            return MW_ENOMEM;
+            return NULL;
         for (size_t i = 0; i < nch; i++)
             g->acc_p[i] = g->key[i];
     }
     /* Advance the exact running sum over frames that are complete. */
     uint32_t complete = seg_complete(g);
     while (g->acc_pos <= t && g->acc_pos < complete) {
-        memset(d->frame, 0, nch * sizeof(float));
-        add_sample(g, g->acc_pos, d->frame, nch);
+        add_sample(d, g, g->acc_pos, NULL, d->frame);
         integrate(pf, g->acc_p, g->acc_v, d->frame, nch);
         g->acc_pos++;
     }
@@ -597,15 +749,14 @@ static int build_frame(mw_decoder *d, dseg *g, uint32_t t)
         memcpy(d->tmp_p, g->acc_p, nch * sizeof(double));
         memcpy(d->tmp_v, g->acc_v, nch * sizeof(double));
         for (uint32_t k = g->acc_pos; k <= t; k++) {
-            memset(d->frame, 0, nch * sizeof(float));
-            add_sample(g, k, d->frame, nch);
+            add_sample(d, g, k, NULL, d->frame);
             integrate(pf, d->tmp_p, d->tmp_v, d->frame, nch);
         }
         p = d->tmp_p;
     }
     for (size_t i = 0; i < nch; i++)
         d->frame[i] = (float)p[i];
-    return MW_OK;
+    return d->frame;
 }
 
 /* Frees what output at frame pos no longer needs. */
@@ -624,11 +775,8 @@ static void release(mw_decoder *d)
                 below = g->acc_pos;
             if (below > g->freed_below) {
                 for (uint32_t k = 0; k < g->L->count; k++)
-                    if (g->L->nodes[k].se < below && g->coef[k]) {
-                        free(g->coef[k]);
-                        g->coef[k] = NULL;
-                        d->mem -= d->nch * sizeof(float);
-                    }
+                    if (g->L->nodes[k].se < below)
+                        node_release(d, g, k);
                 g->freed_below = below;
             }
         }
@@ -657,12 +805,12 @@ int mw_decoder_get_frame(mw_decoder *d, mw_frame_mode mode, float *xyz, uint64_t
     if (!complete && !g && d->out_pos >= mw_decoder_frames_known(d))
         return d->ended ? MW_EEOF : MW_EAGAIN;
     if (g && g->key) {
-        int err = build_frame(d, g, t);
-        if (err < 0)
-            return err;
+        const float *fr = build_frame(d, g, t);
+        if (!fr)
+            return MW_ENOMEM;
         for (uint32_t r = 0; r < d->h.nv; r++) {
             uint32_t v = d->topo.order[r];
-            memcpy(xyz + 3 * (size_t)v, d->frame + 3 * (size_t)r, 3 * sizeof(float));
+            memcpy(xyz + 3 * (size_t)v, fr + 3 * (size_t)r, 3 * sizeof(float));
         }
     } else if (d->have_last) {
         /* Nothing of this segment yet: hold the last frame. */
