@@ -3,8 +3,11 @@
  * complete frames equal the full decode bit for bit, the complete count
  * never decreases and agrees with what the encoder promised, and the
  * best-effort ("play") frames exist for every frame and converge to the
- * full decode. Also: memory is released as output moves on, reset and seek.
+ * full decode. Also: memory is released as output moves on, reset and seek,
+ * and the decoder's vectorised sums agree to the bit with the portable loop.
  */
+#define _POSIX_C_SOURCE 200809L /* setenv */
+#include <stdlib.h>
 #include <math.h>
 #include <stdio.h>
 
@@ -129,6 +132,34 @@ static void check_reset_and_seek(const mw_anim *a)
     pktlist_free(&pk);
 }
 
+/* The decoder picks its block loop at open; MESHWAVE_SIMD=0 forces the
+ * portable one. Both must give the same bits (on a machine without the
+ * vectorised twin this compares the portable loop with itself). The cloth
+ * at this size spans several 256-vertex blocks and ends in a partial one. */
+static void check_simd_twin(const mw_anim *a)
+{
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.rmse = 2e-5; /* many nonzero blocks */
+    pktlist pk = {0};
+    CHECK(encode_anim(&s, a, &pk) == 0);
+    size_t n = (size_t)a->num_vertices * 3 * a->num_frames;
+    float *fast = malloc(n * sizeof(float)), *portable = malloc(n * sizeof(float));
+    uint64_t nf_fast = 0, nf_portable = 0;
+    CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, fast, a->num_frames, a->num_vertices,
+                         &nf_fast) == 0);
+    setenv("MESHWAVE_SIMD", "0", 1);
+    CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, portable, a->num_frames, a->num_vertices,
+                         &nf_portable) == 0);
+    unsetenv("MESHWAVE_SIMD");
+    CHECK(nf_fast == a->num_frames && nf_portable == a->num_frames);
+    CHECKF(memcmp(fast, portable, n * sizeof(float)) == 0,
+           "the vectorised and the portable decoder loops disagree");
+    free(fast);
+    free(portable);
+    pktlist_free(&pk);
+}
+
 int main(void)
 {
     mw_anim a;
@@ -147,6 +178,12 @@ int main(void)
     s.packet_bytes = 300;
     check_prefixes(&a, &s, "paper profile (velocity)");
     check_reset_and_seek(&a);
+    mw_anim_free(&a);
+    if (make_cloth(&a, 60, 700) < 0)
+        return 1;
+    CHECKF(a.num_vertices > 512 && a.num_vertices % 256 != 0, "cloth of %u vertices",
+           a.num_vertices);
+    check_simd_twin(&a);
     mw_anim_free(&a);
     return check_done();
 }

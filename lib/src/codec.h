@@ -172,12 +172,15 @@ typedef struct mw_coefblock {
 
 int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,
                   const mw_coefblock *b);
-/* Decodes count * 3 * nvr values into q (b->q is not used) and, per node,
- * whether any of them is nonzero into nonzero[count]. The values of a node
- * that is zero throughout are not written: callers skip it by its flag.
+/* Receives node k of a packet as it is decoded: its 3 * nvr values, or
+ * NULL when they are zero throughout. The values are valid during the call
+ * only. A negative return stops decoding and is returned. */
+typedef int (*mw_coef_sink)(void *opaque, uint32_t k, const int32_t *q);
+/* Decodes a packet's nodes one at a time into sink (b->q is not used), so
+ * that the decoder never holds more than one node's quantised values.
  * Safe on untrusted data: MW_ECORRUPT on a bad payload, MW_ENOMEM. */
 int mw_coef_read(const uint8_t *data, size_t size, mw_profile profile, const mw_topology *t,
-                 mw_coeftables *tab, const mw_coefblock *b, int32_t *q, uint8_t *nonzero);
+                 mw_coeftables *tab, const mw_coefblock *b, mw_coef_sink sink, void *opaque);
 
 /* ---- packet.c: packet syntax ---- */
 

@@ -66,6 +66,7 @@ struct mw_coeftables {
      * (only the level's previous node is looked back at) plus a spare. */
     int64_t *res[MAX_LEVELS + 1];
     uint32_t *act[MAX_LEVELS + 1];
+    int32_t *q;           /* the values of the node being decoded */
     size_t work_cap;      /* values each of them holds */
 };
 
@@ -289,6 +290,11 @@ static int work_reserve(mw_coeftables *tab, size_t per)
 {
     if (per <= tab->work_cap)
         return MW_OK;
+    free(tab->q);
+    if (!(tab->q = malloc(per * sizeof(*tab->q)))) {
+        tab->work_cap = 0;
+        return MW_ENOMEM;
+    }
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
@@ -305,6 +311,8 @@ static int work_reserve(mw_coeftables *tab, size_t per)
 
 static void work_release(mw_coeftables *tab)
 {
+    free(tab->q);
+    tab->q = NULL;
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
@@ -553,12 +561,13 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
 }
 
 static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_coeftables *tab,
-                   const mw_coefblock *b, int32_t *out, uint8_t *nonzero)
+                   const mw_coefblock *b, mw_coef_sink sink, void *opaque)
 {
     size_t per = (size_t)b->nvr * 3;
     const stencils *st = get_stencils(tab, t, b->r0, b->nvr);
     if (!st || work_reserve(tab, per) < 0)
         return MW_ENOMEM;
+    int32_t *q = tab->q;
     coef_models m;
     models_init(&m);
     mw_rc_dec rc;
@@ -570,14 +579,12 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
     track_init(&tr, tab);
     int err = MW_OK;
     for (uint32_t k = 0; k < b->count && err == MW_OK; k++) {
-        int32_t *q = out + k * per;
         int l = level_of(b, k), prev, had;
         int any = mw_rc_decode_bit(&rc, &m.node_nonzero);
         int slot = track_begin(&tr, l, any, &prev, &had);
-        nonzero[k] = (uint8_t)any;
-        /* A zero node's values are left as they are: the caller skips it. */
         if (slot < 0) {
             track_done(&tr, l, slot);
+            err = sink(opaque, k, NULL);
             continue;
         }
         if (had && !beta_sent[l]) {
@@ -620,6 +627,8 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
                 err = MW_ECORRUPT;
         }
         track_done(&tr, l, slot);
+        if (err == MW_OK)
+            err = sink(opaque, k, q);
     }
     if (err == MW_OK && rc.error)
         err = MW_ECORRUPT;
@@ -670,10 +679,10 @@ static int huff_write(mw_bytes *w, const mw_coefblock *b)
     return err;
 }
 
-static int huff_read(const uint8_t *data, size_t size, uint32_t count, uint32_t nvr,
-                     int32_t *out)
+static int huff_read(const uint8_t *data, size_t size, mw_coeftables *tab, const mw_coefblock *b,
+                     mw_coef_sink sink, void *opaque)
 {
-    size_t total = (size_t)count * nvr * 3;
+    size_t per = (size_t)b->nvr * 3, total = per * b->count;
     mw_bitreader br;
     mw_bitreader_init(&br, data, size);
     uint8_t len[HUFF_SYMBOLS];
@@ -683,21 +692,29 @@ static int huff_read(const uint8_t *data, size_t size, uint32_t count, uint32_t 
      * than it has bits is corrupt, found before decoding any of them. */
     if (total > size * 8)
         return MW_ECORRUPT;
+    if (work_reserve(tab, per) < 0)
+        return MW_ENOMEM;
     mw_huff_decoder *dec = malloc(sizeof(*dec));
     if (!dec)
         return MW_ENOMEM;
     int err = MW_OK;
     if (mw_huff_decoder_init(dec, len, HUFF_SYMBOLS) < 0)
         err = MW_ECORRUPT;
-    for (size_t i = 0; i < total && err == MW_OK; i++) {
-        uint32_t s = (uint32_t)mw_huff_get(&br, dec), z = s;
-        if (s == HUFF_ESCAPE)
-            z = mw_bitreader_get(&br, 32);
-        int64_t v = mw_unzigzag(z);
-        if (br.error || v > MW_COEF_MAX || v < -MW_COEF_MAX)
-            err = MW_ECORRUPT;
-        else
-            out[i] = (int32_t)v;
+    int32_t *q = tab->q;
+    for (uint32_t k = 0; k < b->count && err == MW_OK; k++) {
+        int any = 0;
+        for (size_t i = 0; i < per && err == MW_OK; i++) {
+            uint32_t s = (uint32_t)mw_huff_get(&br, dec), z = s;
+            if (s == HUFF_ESCAPE)
+                z = mw_bitreader_get(&br, 32);
+            int64_t v = mw_unzigzag(z);
+            if (br.error || v > MW_COEF_MAX || v < -MW_COEF_MAX)
+                err = MW_ECORRUPT;
+            q[i] = (int32_t)v;
+            any |= v != 0;
+        }
+        if (err == MW_OK)
+            err = sink(opaque, k, any ? q : NULL);
     }
     free(dec);
     return err;
@@ -710,15 +727,10 @@ int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coef
 }
 
 int mw_coef_read(const uint8_t *data, size_t size, mw_profile profile, const mw_topology *t,
-                 mw_coeftables *tab, const mw_coefblock *b, int32_t *q, uint8_t *nonzero)
+                 mw_coeftables *tab, const mw_coefblock *b, mw_coef_sink sink, void *opaque)
 {
     if ((uint64_t)b->r0 + b->nvr > t->nv)
         return MW_ECORRUPT;
-    if (profile != MW_PROFILE_PAPER)
-        return rc_read(data, size, t, tab, b, q, nonzero);
-    int err = huff_read(data, size, b->count, b->nvr, q);
-    size_t per = (size_t)b->nvr * 3;
-    for (uint32_t k = 0; k < b->count && err == MW_OK; k++)
-        nonzero[k] = (uint8_t)node_any(q + k * per, per);
-    return err;
+    return profile == MW_PROFILE_PAPER ? huff_read(data, size, tab, b, sink, opaque)
+                                       : rc_read(data, size, t, tab, b, sink, opaque);
 }

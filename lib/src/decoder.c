@@ -37,6 +37,10 @@
 #define BATCH_FRAMES 8
 #define BATCH_BYTES ((size_t)16 << 20)
 
+/* out += w * c over one block (see choose_axpy). */
+typedef void (*axpy_fn)(float *restrict out, const float *restrict c, float w);
+static axpy_fn choose_axpy(void);
+
 typedef struct dseg {
     uint32_t index;
     uint64_t start;
@@ -92,9 +96,8 @@ struct mw_decoder {
     float *last;          /* the last frame handed out, vertex order */
     int have_last;
     double *tmp_p, *tmp_v;
-    int32_t *qbuf;
-    size_t qcap;
     uint32_t nblocks;     /* blocks of BLOCK_VERTS vertices in a node */
+    axpy_fn axpy;         /* the block loop this machine runs best */
     float *batch;         /* batch_frames frames of whole blocks, traversal order */
     uint32_t batch_frames;
     uint64_t batch_first; /* absolute frame of batch[0] */
@@ -120,6 +123,7 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
         d->s = *s;
     else
         mw_decoder_default_settings(&d->s);
+    d->axpy = choose_axpy();
     *out = d;
     return MW_OK;
 }
@@ -245,7 +249,6 @@ void mw_decoder_close(mw_decoder **pd)
     mw_decoder *d = *pd;
     drop_header(d);
     free(d->segs);
-    free(d->qbuf);
     blocks_drain(d);
     free(d);
     *pd = NULL;
@@ -474,8 +477,9 @@ static void update_complete(mw_decoder *d)
         d->complete = cur;
 }
 
-/* Stores node i's dequantised values q (vertex positions r0 .. r0 + nvr)
- * in its blocks, creating those that the values make nonzero. */
+/* Stores node i's dequantised values q (vertex positions r0 .. r0 + nvr;
+ * NULL for zeros) in its blocks, creating those that the values make
+ * nonzero. */
 static int store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, uint32_t r0,
                         uint32_t nvr, double step)
 {
@@ -489,10 +493,10 @@ static int store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, ui
         uint32_t b = r / BLOCK_VERTS, end = (b + 1) * BLOCK_VERTS;
         if (end > r0 + nvr)
             end = r0 + nvr;
-        const int32_t *src = q + (size_t)(r - r0) * 3;
+        const int32_t *src = q ? q + (size_t)(r - r0) * 3 : NULL;
         size_t cnt = (size_t)(end - r) * 3;
         int any = 0;
-        for (size_t c = 0; c < cnt && !any; c++)
+        for (size_t c = 0; src && c < cnt && !any; c++)
             any = src[c] != 0;
         if (any && !blocks[b]) {
             if (!(blocks[b] = block_get(d)))
@@ -503,11 +507,53 @@ static int store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, ui
         /* Written when nonzero, or over values of an earlier copy. */
         if (blocks[b]) {
             float *dst = blocks[b] + (size_t)(r % BLOCK_VERTS) * 3;
-            for (size_t c = 0; c < cnt; c++)
-                dst[c] = (float)(src[c] * step);
+            if (src)
+                for (size_t c = 0; c < cnt; c++)
+                    dst[c] = (float)(src[c] * step);
+            else
+                memset(dst, 0, cnt * sizeof(float));
         }
         r = end;
     }
+    return MW_OK;
+}
+
+/* What take_nodes' sink needs to store the nodes of one packet. */
+typedef struct node_sink {
+    mw_decoder *d;
+    dseg *g;
+    const mw_packet_head *p;
+} node_sink;
+
+static int store_node(void *opaque, uint32_t k, const int32_t *q)
+{
+    node_sink *ns = opaque;
+    mw_decoder *d = ns->d;
+    dseg *g = ns->g;
+    const mw_packet_head *p = ns->p;
+    const mw_layout *L = g->L;
+    uint32_t i = p->node_first + k;
+    if (L->nodes[i].se < g->freed_below) {
+        g->received[i] = d->h.nv; /* output is already past it */
+        return MW_OK;
+    }
+    if (!g->vmask[i] && !(g->vmask[i] = calloc(((size_t)d->h.nv + 7) / 8, 1)))
+        return MW_ENOMEM;
+    /* Zeros are not stored: a node that is zero so far costs only its
+     * bitmap, and most fine nodes of smooth motion are zero throughout.
+     * A missing node and a zero one sum alike (both are skipped). A zero
+     * copy of a range already held as nonzero rewrites it. */
+    if (q || g->coef[i]) {
+        double step = d->h.profile == MW_PROFILE_PAPER ? p->step : mw_node_step(p->step, L->norm[i]);
+        int err = store_values(d, g, i, q, p->vtx_first, p->vtx_count, step);
+        if (err < 0)
+            return err;
+    }
+    for (uint32_t r = p->vtx_first; r < p->vtx_first + p->vtx_count; r++)
+        if (!(g->vmask[i][r >> 3] & (1u << (r & 7)))) {
+            g->vmask[i][r >> 3] |= (uint8_t)(1u << (r & 7));
+            g->received[i]++;
+        }
     return MW_OK;
 }
 
@@ -517,60 +563,23 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
     if ((uint64_t)p->node_first + p->node_count > L->count ||
         (uint64_t)p->vtx_first + p->vtx_count > d->h.nv)
         return MW_ECORRUPT;
-    size_t per = (size_t)p->vtx_count * 3, need = per * p->node_count;
-    /* The worst case this packet could add: every block of its nodes. */
+    /* The worst case this packet could add: every block of its nodes, and
+     * the coder's work memory for one node. */
     uint64_t blocks_touched = ((uint64_t)p->vtx_count + BLOCK_VERTS - 1) / BLOCK_VERTS + 1;
     uint64_t newmem = (uint64_t)p->node_count *
         (blocks_touched * BLOCK_VALUES * sizeof(float) + d->nblocks * sizeof(float *) +
          ((uint64_t)d->h.nv + 7) / 8);
-    if (d->mem + newmem + need * sizeof(int32_t) > d->s.max_memory)
+    if (d->mem + newmem + (uint64_t)p->vtx_count * 3 * sizeof(int32_t) > d->s.max_memory)
         return MW_ELIMIT;
-    if (need > d->qcap) {
-        free(d->qbuf);
-        d->qbuf = malloc(need * sizeof(*d->qbuf));
-        d->qcap = d->qbuf ? need : 0;
-        if (!d->qbuf)
-            return MW_ENOMEM;
-    }
-    uint8_t *level = malloc(2 * (size_t)p->node_count + 1);
+    uint8_t *level = malloc((size_t)p->node_count + 1);
     if (!level)
         return MW_ENOMEM;
-    uint8_t *nonzero = level + p->node_count;
     for (uint32_t k = 0; k < p->node_count; k++)
         level[k] = (uint8_t)L->nodes[p->node_first + k].level;
     mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count};
-    int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk, d->qbuf,
-                           nonzero);
-    for (uint32_t k = 0; k < p->node_count && err == MW_OK; k++) {
-        uint32_t i = p->node_first + k;
-        if (L->nodes[i].se < g->freed_below) {
-            g->received[i] = d->h.nv; /* output is already past it */
-            continue;
-        }
-        if (!g->vmask[i] && !(g->vmask[i] = calloc(((size_t)d->h.nv + 7) / 8, 1))) {
-            err = MW_ENOMEM;
-            break;
-        }
-        /* Zeros are not stored: a node that is zero so far costs only its
-         * bitmap, and most fine nodes of smooth motion are zero throughout.
-         * A missing node and a zero one sum alike (both are skipped). A
-         * zero copy of a range already held as nonzero rewrites it. */
-        if (nonzero[k] || g->coef[i]) {
-            double step = d->h.profile == MW_PROFILE_PAPER ? p->step
-                                                           : mw_node_step(p->step, L->norm[i]);
-            if (!nonzero[k])
-                memset(d->qbuf + (size_t)k * per, 0, per * sizeof(int32_t));
-            err = store_values(d, g, i, d->qbuf + (size_t)k * per, p->vtx_first, p->vtx_count,
-                               step);
-            if (err < 0)
-                break;
-        }
-        for (uint32_t r = p->vtx_first; r < p->vtx_first + p->vtx_count; r++)
-            if (!(g->vmask[i][r >> 3] & (1u << (r & 7)))) {
-                g->vmask[i][r >> 3] |= (uint8_t)(1u << (r & 7));
-                g->received[i]++;
-            }
-    }
+    node_sink ns = {d, g, p};
+    int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk,
+                           store_node, &ns);
     free(level);
     if (err < 0)
         return err;
@@ -651,11 +660,39 @@ uint64_t mw_decoder_frames_known(const mw_decoder *d)
 
 /* out += w * c over a block: the decoder's hot loop. A constant count and
  * restrict let the compiler vectorise it, even at -O2, with no alias
- * checks and no remainder loop. */
-static void axpy_block(float *restrict out, const float *restrict c, float w)
+ * checks and no remainder loop. The portable version uses what the target
+ * baseline has (SSE2 on x86-64); on x86 an AVX2 twin of the same loop is
+ * picked at run time. Both multiply, round, then add, round (no fused
+ * multiply-add: AVX2 alone does not enable FMA), so they agree to the bit,
+ * which tests/test_stream checks by decoding with MESHWAVE_SIMD=0 too. */
+static void axpy_block_portable(float *restrict out, const float *restrict c, float w)
 {
     for (size_t i = 0; i < BLOCK_VALUES; i++)
         out[i] += w * c[i];
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define HAVE_AVX2_TWIN 1
+__attribute__((target("avx2"))) static void axpy_block_avx2(float *restrict out,
+                                                            const float *restrict c, float w)
+{
+    for (size_t i = 0; i < BLOCK_VALUES; i++)
+        out[i] += w * c[i];
+}
+#endif
+
+/* MESHWAVE_SIMD=0 in the environment forces the portable loop. */
+static axpy_fn choose_axpy(void)
+{
+    const char *env = getenv("MESHWAVE_SIMD");
+    if (env && !strcmp(env, "0"))
+        return axpy_block_portable;
+#ifdef HAVE_AVX2_TWIN
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx2"))
+        return axpy_block_avx2;
+#endif
+    return axpy_block_portable;
 }
 
 /* For the F frames t .. t + F - 1 (segment-relative): out[f] = base + the
@@ -680,7 +717,7 @@ static void add_samples(const mw_decoder *d, const dseg *g, uint32_t t, uint32_t
             for (uint32_t k = L->frame_start[t + f]; k < L->frame_start[t + f + 1]; k++) {
                 float **blocks = g->coef[L->terms[k].node];
                 if (blocks && blocks[b])
-                    axpy_block(o, blocks[b], L->terms[k].weight);
+                    d->axpy(o, blocks[b], L->terms[k].weight);
             }
         }
     }
