@@ -20,9 +20,15 @@
  * advanced over complete frames only; a best-effort frame ahead of it sums
  * the best-effort samples from there.
  */
+/* posix_memalign and madvise, used on Linux only (slab_alloc) */
+#define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "codec.h"
 
@@ -103,6 +109,8 @@ struct mw_decoder {
     uint64_t batch_first; /* absolute frame of batch[0] */
     uint32_t batch_count; /* frames held; 0: none */
     void *free_blocks;    /* released blocks, linked through their first bytes */
+    void *slab;           /* the newest slab blocks are cut from; chained */
+    size_t slab_size, slab_used;
 };
 
 void mw_decoder_default_settings(mw_decoder_settings *s)
@@ -130,6 +138,30 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
 
 /* ---- blocks of node values ---- */
 
+/* Blocks are cut from slabs, which grow from SLAB_MIN to SLAB_MAX bytes and
+ * are kept until the stream ends: a decoder reaches its peak early and
+ * then recycles, and carving blocks from big slabs (with transparent huge
+ * pages where the system offers them) saves the page faults and the
+ * allocator's bookkeeping of one malloc per block. */
+#define SLAB_MIN ((size_t)64 << 10)
+#define SLAB_MAX ((size_t)2 << 20)
+#define SLAB_HEAD 64 /* the chain pointer, padded to a cache line */
+
+static void *slab_alloc(size_t size)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    /* A huge page must be aligned to its size; the advice is only a hint. */
+    if (size == SLAB_MAX) {
+        void *p = NULL;
+        if (posix_memalign(&p, SLAB_MAX, size) != 0)
+            return NULL;
+        madvise(p, size, MADV_HUGEPAGE);
+        return p;
+    }
+#endif
+    return malloc(size);
+}
+
 static float *block_get(mw_decoder *d)
 {
     void *b = d->free_blocks;
@@ -137,7 +169,21 @@ static float *block_get(mw_decoder *d)
         memcpy(&d->free_blocks, b, sizeof(void *));
         return b;
     }
-    return malloc(BLOCK_VALUES * sizeof(float));
+    const size_t bytes = BLOCK_VALUES * sizeof(float);
+    if (!d->slab || d->slab_used + bytes > d->slab_size) {
+        size_t size = d->slab ? d->slab_size * 2 : SLAB_MIN;
+        size = size > SLAB_MAX ? SLAB_MAX : size;
+        void *slab = slab_alloc(size);
+        if (!slab)
+            return NULL;
+        memcpy(slab, &d->slab, sizeof(void *)); /* slabs are chained through their heads */
+        d->slab = slab;
+        d->slab_size = size;
+        d->slab_used = SLAB_HEAD;
+    }
+    float *blk = (float *)((char *)d->slab + d->slab_used);
+    d->slab_used += bytes;
+    return blk;
 }
 
 static void block_put(mw_decoder *d, float *b)
@@ -146,13 +192,17 @@ static void block_put(mw_decoder *d, float *b)
     d->free_blocks = b;
 }
 
+/* Frees every slab; only when no block is in use. */
 static void blocks_drain(mw_decoder *d)
 {
-    while (d->free_blocks) {
-        void *b = d->free_blocks;
-        memcpy(&d->free_blocks, b, sizeof(void *));
-        free(b);
+    while (d->slab) {
+        void *next;
+        memcpy(&next, d->slab, sizeof(void *));
+        free(d->slab);
+        d->slab = next;
     }
+    d->free_blocks = NULL;
+    d->slab_size = d->slab_used = 0;
 }
 
 /* Returns node i's blocks to the pool. */
