@@ -43,8 +43,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define RC_TOP (1u << 24)
-#define PROB_BITS 16
+#define RC_TOP MW_RC_TOP
+#define PROB_BITS MW_RC_PROB_BITS
 #define FAST_SHIFT 7
 #define SLOW_SHIFT 9
 
@@ -59,7 +59,7 @@
 #define R64(x) R32(x), R32(x)
 #define R128(x) R64(x), R64(x)
 #define RATE(l) (((l) < FAST_SHIFT ? (l) : FAST_SHIFT) | ((l) < SLOW_SHIFT ? (l) : SLOW_SHIFT) << 4)
-static const uint8_t rate_shift[256] = {
+const uint8_t mw_rc_rate_shift[256] = {
     R2(RATE(1)), R4(RATE(2)), R8(RATE(3)), R16(RATE(4)), R32(RATE(5)), R64(RATE(6)),
     R128(RATE(7)), RATE(8), RATE(15),
 };
@@ -77,7 +77,7 @@ static const uint8_t cost_table[128] = {
      23,  22,  20,  18,  17,  15,  14,  12,  11,   9,   8,   7,   5,   4,   2,   1,
 };
 
-/* ---- probability models ---- */
+/* ---- probability models (their arithmetic is inline, in rangecoder.h) ---- */
 
 void mw_bitmodel_init(mw_bitmodel *m)
 {
@@ -85,33 +85,6 @@ void mw_bitmodel_init(mw_bitmodel *m)
     m->slow = 1u << (PROB_BITS - 1);
     m->slow_frac = 0;
     m->count = 0;
-}
-
-/* P(0) in [1, 65535] out of 65536, whatever the model holds. */
-static inline uint32_t model_p0(const mw_bitmodel *m)
-{
-    return (((uint32_t)m->fast + m->slow) >> 1) | 1;
-}
-
-/* Both estimates move toward the bit seen by a fraction of the distance,
- * rounded toward the old value: they stay in [1, 65535] (slow in
- * [1, 2^24 - 1] with its fraction) once there, and even a zeroed model
- * cannot overflow. mask is all ones for a 1 and zero for a 0: the bit is as
- * unpredictable as the data, so nothing here branches on it. */
-static inline void model_update(mw_bitmodel *m, uint32_t mask)
-{
-    unsigned c = m->count;
-    unsigned sf = rate_shift[c] & 15, ss = rate_shift[c] >> 4;
-    uint32_t f = m->fast;
-    uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
-    uint32_t f0 = f + (((1u << PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
-    uint32_t s0 = s + (((1u << (PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
-    f = f0 ^ ((f0 ^ f1) & mask);
-    s = s0 ^ ((s0 ^ s1) & mask);
-    m->fast = (uint16_t)f;
-    m->slow = (uint16_t)(s >> 8);
-    m->slow_frac = (uint8_t)s;
-    m->count = (uint8_t)(c + (c < 255));
 }
 
 void mw_uintmodel_init(mw_uintmodel *m)
@@ -125,7 +98,7 @@ void mw_uintmodel_init(mw_uintmodel *m)
 
 uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
 {
-    uint32_t p = model_p0(m);
+    uint32_t p = mw_bitmodel_p0(m);
     if (bit)
         p = (1u << PROB_BITS) - p;
     uint32_t cost = 0;
@@ -210,11 +183,11 @@ static inline void enc_normalize(mw_rc_enc *e)
 
 void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
 {
-    uint32_t bound = (e->range >> PROB_BITS) * model_p0(m);
+    uint32_t bound = (e->range >> PROB_BITS) * mw_bitmodel_p0(m);
     uint32_t mask = 0u - (uint32_t)(bit != 0);
     e->low += bound & mask;
     e->range = bound ^ ((bound ^ (e->range - bound)) & mask);
-    model_update(m, mask);
+    mw_bitmodel_update(m, mask);
     enc_normalize(e);
 }
 
@@ -271,14 +244,6 @@ int mw_rc_enc_finish(mw_rc_enc *e)
 
 /* ---- decoder ---- */
 
-static inline uint8_t dec_byte(mw_rc_dec *d)
-{
-    if (d->buf < d->end)
-        return *d->buf++;
-    d->error = 1;
-    return 0;
-}
-
 void mw_rc_dec_init(mw_rc_dec *d, const uint8_t *buf, size_t size)
 {
     static const uint8_t no_data[1];
@@ -292,29 +257,11 @@ void mw_rc_dec_init(mw_rc_dec *d, const uint8_t *buf, size_t size)
     d->code = 0;
     d->error = 0;
     for (int i = 0; i < 4; i++)
-        d->code = d->code << 8 | dec_byte(d);
-}
-
-static inline void dec_normalize(mw_rc_dec *d)
-{
-    while (d->range < RC_TOP) {
-        d->range <<= 8;
-        d->code = d->code << 8 | dec_byte(d);
-    }
+        d->code = d->code << 8 | mw_rc_dec_byte(d);
 }
 
 /* On data no encoder wrote, code may reach range; every step below stays
  * defined and bounded then, it only decodes garbage. */
-int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m)
-{
-    uint32_t bound = (d->range >> PROB_BITS) * model_p0(m);
-    uint32_t mask = 0u - (uint32_t)(d->code >= bound);
-    d->code -= bound & mask;
-    d->range = bound ^ ((bound ^ (d->range - bound)) & mask);
-    model_update(m, mask);
-    dec_normalize(d);
-    return (int)(mask & 1);
-}
 
 static uint32_t dec_bypass16(mw_rc_dec *d, int nbits)
 {
@@ -323,7 +270,7 @@ static uint32_t dec_bypass16(mw_rc_dec *d, int nbits)
     if (v >> nbits) /* only on data no encoder wrote */
         v = (1u << nbits) - 1;
     d->code -= v * d->range;
-    dec_normalize(d);
+    mw_rc_dec_normalize(d);
     return v;
 }
 

@@ -62,11 +62,74 @@ typedef struct mw_rc_dec {
 } mw_rc_dec;
 
 void mw_rc_dec_init(mw_rc_dec *d, const uint8_t *buf, size_t size);
-int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m);
+static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m);
 uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits);
 uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
 
 /* Estimated cost in 1/256 bit of coding bit with model m (for encoder decisions). */
 uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
+
+/* ---- inline: a decision costs a few instructions, and the coefficient
+ * decoder makes one or more per value, so these are in the header ---- */
+
+#define MW_RC_TOP (1u << 24)
+#define MW_RC_PROB_BITS 16
+
+/* Adaptation shifts by count (rangecoder.c explains). */
+extern const uint8_t mw_rc_rate_shift[256];
+
+/* P(0) in [1, 65535] out of 65536, whatever the model holds. */
+static inline uint32_t mw_bitmodel_p0(const mw_bitmodel *m)
+{
+    return (((uint32_t)m->fast + m->slow) >> 1) | 1;
+}
+
+/* Both estimates move toward the bit seen by a fraction of the distance,
+ * rounded toward the old value: they stay in [1, 65535] (slow in
+ * [1, 2^24 - 1] with its fraction) once there, and even a zeroed model
+ * cannot overflow. mask is all ones for a 1 and zero for a 0: the bit is as
+ * unpredictable as the data, so nothing here branches on it. */
+static inline void mw_bitmodel_update(mw_bitmodel *m, uint32_t mask)
+{
+    unsigned c = m->count;
+    unsigned sf = mw_rc_rate_shift[c] & 15, ss = mw_rc_rate_shift[c] >> 4;
+    uint32_t f = m->fast;
+    uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
+    uint32_t f0 = f + (((1u << MW_RC_PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
+    uint32_t s0 = s + (((1u << (MW_RC_PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
+    f = f0 ^ ((f0 ^ f1) & mask);
+    s = s0 ^ ((s0 ^ s1) & mask);
+    m->fast = (uint16_t)f;
+    m->slow = (uint16_t)(s >> 8);
+    m->slow_frac = (uint8_t)s;
+    m->count = (uint8_t)(c + (c < 255));
+}
+
+static inline uint8_t mw_rc_dec_byte(mw_rc_dec *d)
+{
+    if (d->buf < d->end)
+        return *d->buf++;
+    d->error = 1;
+    return 0;
+}
+
+static inline void mw_rc_dec_normalize(mw_rc_dec *d)
+{
+    while (d->range < MW_RC_TOP) {
+        d->range <<= 8;
+        d->code = d->code << 8 | mw_rc_dec_byte(d);
+    }
+}
+
+static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m)
+{
+    uint32_t bound = (d->range >> MW_RC_PROB_BITS) * mw_bitmodel_p0(m);
+    uint32_t mask = 0u - (uint32_t)(d->code >= bound);
+    d->code -= bound & mask;
+    d->range = bound ^ ((bound ^ (d->range - bound)) & mask);
+    mw_bitmodel_update(m, mask);
+    mw_rc_dec_normalize(d);
+    return (int)(mask & 1);
+}
 
 #endif
