@@ -1,5 +1,6 @@
 lib_sources = files(
   'src/version.c',     # version, error strings
+  'src/bigalloc.c',    # large buffers, on huge pages where offered
   'src/bitio.c',       # byte and bit readers and writers
   'src/record.c',      # .mwv record framing and CRC
   'src/rangecoder.c',  # adaptive binary range coder (default profile)

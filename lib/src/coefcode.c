@@ -23,6 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bigalloc.h"
 #include "codec.h"
 #include "huffman.h"
 #include "rangecoder.h"
@@ -291,15 +292,15 @@ static int work_reserve(mw_coeftables *tab, size_t per)
     if (per <= tab->work_cap)
         return MW_OK;
     free(tab->q);
-    if (!(tab->q = malloc(per * sizeof(*tab->q)))) {
+    if (!(tab->q = mw_big_alloc(per * sizeof(*tab->q)))) {
         tab->work_cap = 0;
         return MW_ENOMEM;
     }
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
-        tab->res[l] = malloc(per * sizeof(*tab->res[l]));
-        tab->act[l] = malloc(per * sizeof(*tab->act[l]));
+        tab->res[l] = mw_big_alloc(per * sizeof(*tab->res[l]));
+        tab->act[l] = mw_big_alloc(per * sizeof(*tab->act[l]));
         if (!tab->res[l] || !tab->act[l]) {
             tab->work_cap = 0;
             return MW_ENOMEM;

@@ -20,16 +20,11 @@
  * advanced over complete frames only; a best-effort frame ahead of it sums
  * the best-effort samples from there.
  */
-/* posix_memalign and madvise, used on Linux only (slab_alloc) */
-#define _POSIX_C_SOURCE 200809L
-#define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
+#include "bigalloc.h"
 #include "codec.h"
 
 /* Vertices per block of node values: 3 KiB of floats, small enough that an
@@ -140,27 +135,12 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
 
 /* Blocks are cut from slabs, which grow from SLAB_MIN to SLAB_MAX bytes and
  * are kept until the stream ends: a decoder reaches its peak early and
- * then recycles, and carving blocks from big slabs (with transparent huge
- * pages where the system offers them) saves the page faults and the
+ * then recycles, and carving blocks from big slabs (on huge pages where the
+ * system offers them, bigalloc.h) saves the page faults and the
  * allocator's bookkeeping of one malloc per block. */
 #define SLAB_MIN ((size_t)64 << 10)
-#define SLAB_MAX ((size_t)2 << 20)
+#define SLAB_MAX MW_HUGE_PAGE
 #define SLAB_HEAD 64 /* the chain pointer, padded to a cache line */
-
-static void *slab_alloc(size_t size)
-{
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    /* A huge page must be aligned to its size; the advice is only a hint. */
-    if (size == SLAB_MAX) {
-        void *p = NULL;
-        if (posix_memalign(&p, SLAB_MAX, size) != 0)
-            return NULL;
-        madvise(p, size, MADV_HUGEPAGE);
-        return p;
-    }
-#endif
-    return malloc(size);
-}
 
 static float *block_get(mw_decoder *d)
 {
@@ -173,7 +153,7 @@ static float *block_get(mw_decoder *d)
     if (!d->slab || d->slab_used + bytes > d->slab_size) {
         size_t size = d->slab ? d->slab_size * 2 : SLAB_MIN;
         size = size > SLAB_MAX ? SLAB_MAX : size;
-        void *slab = slab_alloc(size);
+        void *slab = mw_big_alloc(size);
         if (!slab)
             return NULL;
         memcpy(slab, &d->slab, sizeof(void *)); /* slabs are chained through their heads */
@@ -325,11 +305,11 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
     d->nblocks = (h.nv + BLOCK_VERTS - 1) / BLOCK_VERTS;
     d->key0 = malloc(d->nch * sizeof(float));
     size_t frame_bytes = (size_t)d->nblocks * BLOCK_VALUES * sizeof(float);
-    d->frame = malloc(frame_bytes);
+    d->frame = mw_big_alloc(frame_bytes);
     d->batch_frames = BATCH_BYTES / frame_bytes;
     d->batch_frames = d->batch_frames > BATCH_FRAMES ? BATCH_FRAMES
                     : d->batch_frames < 1 ? 1 : d->batch_frames;
-    d->batch = malloc(frame_bytes * d->batch_frames);
+    d->batch = mw_big_alloc(frame_bytes * d->batch_frames);
     d->last = malloc(d->nch * sizeof(float));
     if (!d->header_bytes || !d->tris || !d->key0 || !d->frame || !d->batch || !d->last) {
         drop_header(d);
