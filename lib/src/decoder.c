@@ -691,9 +691,9 @@ uint64_t mw_decoder_frames_known(const mw_decoder *d)
 /* out += w * c over a block: the decoder's hot loop. A constant count and
  * restrict let the compiler vectorise it, even at -O2, with no alias
  * checks and no remainder loop. The portable version uses what the target
- * baseline has (SSE2 on x86-64); on x86 an AVX2 twin of the same loop is
- * picked at run time. Both multiply, round, then add, round (no fused
- * multiply-add: AVX2 alone does not enable FMA), so they agree to the bit,
+ * baseline has (SSE2 on x86-64); on x86-64 an AVX2 or AVX-512 twin of the
+ * same loop is picked at run time. All multiply, round, then add, round (no
+ * fused multiply-add: neither target enables FMA), so they agree to the bit,
  * which tests/test_stream checks by decoding with MESHWAVE_SIMD=0 too. */
 static void axpy_block_portable(float *restrict out, const float *restrict c, float w)
 {
@@ -709,6 +709,13 @@ __attribute__((target("avx2"))) static void axpy_block_avx2(float *restrict out,
     for (size_t i = 0; i < BLOCK_VALUES; i++)
         out[i] += w * c[i];
 }
+
+__attribute__((target("avx512f"))) static void axpy_block_avx512(float *restrict out,
+                                                                const float *restrict c, float w)
+{
+    for (size_t i = 0; i < BLOCK_VALUES; i++)
+        out[i] += w * c[i];
+}
 #endif
 
 /* MESHWAVE_SIMD=0 in the environment forces the portable loop. */
@@ -719,6 +726,8 @@ static axpy_fn choose_axpy(void)
         return axpy_block_portable;
 #ifdef HAVE_AVX2_TWIN
     __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f"))
+        return axpy_block_avx512;
     if (__builtin_cpu_supports("avx2"))
         return axpy_block_avx2;
 #endif
