@@ -396,6 +396,7 @@ static void usage(FILE *f)
 "  --draco-q LIST        Draco quantisation bits (default 8..16)\n"
 "  --zfp-tol LIST        ZFP tolerance / bbox diagonal (default 1e-2,3e-3,1e-3,3e-4,1e-4,3e-5,1e-5)\n"
 "  --packet-bytes N      meshwave packet size target (default: the library's)\n"
+"  --segment N           meshwave segment length in frames (default: the whole animation)\n"
 "  --zstd-level N        zstd level (default 19)\n"
 "  --zstd-level-large N  zstd level on inputs above --large-mib of float32 (default 9)\n"
 "  --large-mib M         (default 64)\n"
@@ -523,21 +524,22 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
             n++;                                                                     \
         }                                                                            \
     } while (0)
-        if (k == &bench_codec_meshwave) {
-            for (int i = 0; i < o->n_rmse; i++) {
+        if (k == &bench_codec_meshwave || k == &bench_codec_meshwave_paper) {
+            int paper = k == &bench_codec_meshwave_paper;
+            int count = paper ? o->n_keep : o->n_rmse;
+            for (int i = 0; i < count; i++) {
+                char extra[48] = "";
                 if (o->packet_bytes)
-                    ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g, %u B packets", o->rmse[i],
-                        o->packet_bytes);
+                    snprintf(extra, sizeof extra, ", %u B packets", o->packet_bytes);
+                if (o->segment)
+                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
+                             ", segments of %u", o->segment);
+                if (paper)
+                    ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity%s", o->keep[i], extra);
                 else
-                    ADD(o->rmse[i], 0, "rmse=%g", o->rmse[i]);
-            }
-        } else if (k == &bench_codec_meshwave_paper) {
-            for (int i = 0; i < o->n_keep; i++) {
-                if (o->packet_bytes)
-                    ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity, %u B packets",
-                        o->keep[i], o->packet_bytes);
-                else
-                    ADD(o->keep[i], 0, "keep=%g, velocity", o->keep[i]);
+                    ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g%s", o->rmse[i], extra);
+                if (n > 0)
+                    out[n - 1].segment = o->segment;
             }
         } else if (!strcmp(k->family, "zstd")) {
             ADD(0, in->zstd_level, "level %d", in->zstd_level);
@@ -780,6 +782,11 @@ int main(int argc, char **argv)
             if (parse_uint(v, 64, 1L << 26, &n))
                 BAD_VALUE();
             o.packet_bytes = (uint32_t)n;
+        } else if (!strcmp(a, "--segment")) {
+            NEED_VALUE();
+            if (parse_uint(v, 1, 65539, &n))
+                BAD_VALUE();
+            o.segment = (uint32_t)n;
         } else if (!strcmp(a, "--startup")) {
             NEED_VALUE();
             char *end;

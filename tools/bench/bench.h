@@ -58,6 +58,7 @@ typedef struct bench_config {
     char setting[64];       /* e.g. "rmse=1e-04", "q=12, zstd 19" */
     double param;           /* the swept value */
     int iparam;             /* a second, integer knob (zstd level, meshwave packet bytes) */
+    uint32_t segment;       /* meshwave segment frames; 0 = the whole animation */
 } bench_config;
 
 typedef void (*bench_frame_fn)(void *user, uint64_t frame, const float *xyz);
@@ -143,6 +144,7 @@ typedef struct bench_options {
     double large_mib;           /* raw float32 size above which zstd_level_large is used */
     uint32_t cloth_frames, wave_vertices, wave_frames;
     uint32_t packet_bytes;      /* meshwave packet_bytes; 0 = the library's default */
+    uint32_t segment;           /* meshwave segment frames; 0 = the whole animation */
     const char *codecs;         /* NULL: all */
     double rmse[32]; int n_rmse;
     double keep[32]; int n_keep;
