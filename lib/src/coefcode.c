@@ -386,14 +386,20 @@ static void models_init(coef_models *m)
         mw_bitmodel_init(&m->sign[i]);
 }
 
+/* Bits needed for v (0 for 0): once per coded value, so a single
+ * instruction where the compiler has one. */
 static inline int bit_length(uint32_t v)
 {
+#if defined(__GNUC__)
+    return v ? 32 - __builtin_clz(v) : 0;
+#else
     int k = 0;
     while (v) {
         v >>= 1;
         k++;
     }
     return k;
+#endif
 }
 
 /* The spatial predictions of vertex r's three values from the node's
