@@ -895,8 +895,17 @@ int mw_decoder_get_frame(mw_decoder *d, mw_frame_mode mode, float *xyz, uint64_t
         for (uint32_t r = 0; r < d->h.nv; r++)
             memcpy(xyz + 3 * (size_t)d->topo.order[r], d->key0 + 3 * (size_t)r, 3 * sizeof(float));
     }
-    memcpy(d->last, xyz, d->nch * sizeof(float));
-    d->have_last = 1;
+    /* Keep a copy to hold only when the next frame may need it: when its
+     * segment or that segment's key has not arrived yet. (A segment, once
+     * here, stays until output passes it; after a seek into a gap the
+     * hold falls back to the first key.) */
+    dseg *next = find_segment(d, d->out_pos + 1);
+    if (next && next->key) {
+        d->have_last = 0;
+    } else {
+        memcpy(d->last, xyz, d->nch * sizeof(float));
+        d->have_last = 1;
+    }
     if (frame)
         *frame = d->out_pos;
     d->out_pos++;
