@@ -542,6 +542,104 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t,
     return err;
 }
 
+/* ---- default profile, encoder side: the quantiser that knows the predictor ---- */
+
+/* Quantises each node as rc_write will see it: value (r, axis) becomes
+ * pred + round(x - pred), with the rounding biased toward zero by delta, so
+ * that the coded residual leans to zero where that costs little error.
+ * pred is the coder's own prediction (spatial from the node's earlier
+ * vertices, temporal from the level's previous node) over the whole vertex
+ * range and segment; packets that cut either only predict a little worse. */
+struct mw_coefquant {
+    stencils st;
+    size_t per;
+    int64_t *res[MAX_LEVELS], *spare;   /* the level's previous node's residuals */
+    int have[MAX_LEVELS];
+    int beta[MAX_LEVELS];
+    double sxy[MAX_LEVELS], sxx[MAX_LEVELS];
+};
+
+int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeftables *tab)
+{
+    *out = NULL;
+    mw_coefquant *cq = calloc(1, sizeof(*cq));
+    if (!cq)
+        return MW_ENOMEM;
+    if (stencils_build(&cq->st, t, tab, 0, t->nv) < 0) {
+        free(cq);
+        return MW_ENOMEM;
+    }
+    cq->per = (size_t)t->nv * 3;
+    *out = cq;
+    return MW_OK;
+}
+
+void mw_coefquant_destroy(mw_coefquant **pcq)
+{
+    if (!pcq || !*pcq)
+        return;
+    mw_coefquant *cq = *pcq;
+    stencils_free(&cq->st);
+    for (int l = 0; l < MAX_LEVELS; l++)
+        free(cq->res[l]);
+    free(cq->spare);
+    free(cq);
+    *pcq = NULL;
+}
+
+void mw_coefquant_start(mw_coefquant *cq, int refit)
+{
+    for (int l = 0; l < MAX_LEVELS; l++) {
+        cq->have[l] = 0;
+        if (!refit)
+            continue;
+        double bq = cq->sxx[l] > 0 ? floor(cq->sxy[l] / cq->sxx[l] * (1 << BETA_SHIFT) + 0.5) : 0;
+        int lim = 1 << (BETA_BITS - 1);
+        cq->beta[l] = bq < -lim ? -lim : bq > lim - 1 ? lim - 1 : (int)bq;
+        cq->sxy[l] = cq->sxx[l] = 0;
+    }
+}
+
+int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigned level,
+                      double delta, int32_t *q)
+{
+    size_t per = cq->per;
+    int l = level < MAX_LEVELS ? (int)level : MAX_LEVELS - 1;
+    if (!cq->spare && !(cq->spare = malloc((per + 1) * sizeof(*cq->spare))))
+        return MW_ENOMEM;
+    int64_t *res = cq->spare;
+    const int64_t *pres = cq->have[l] ? cq->res[l] : NULL;
+    int beta = cq->beta[l];
+    for (uint32_t r = 0; r < per / 3; r++) {
+        int64_t sp[3];
+        spatial3(&cq->st, q, r, sp);
+        for (int a = 0; a < 3; a++) {
+            size_t i = 3 * (size_t)r + a;
+            int64_t tp = pres ? round_shift(beta * pres[i], BETA_SHIFT) : 0;
+            int64_t pred = sp[a] + tp;
+            double v = x[i] * inv_step;
+            if (v > MW_COEF_MAX) v = MW_COEF_MAX;
+            if (v < -MW_COEF_MAX) v = -MW_COEF_MAX;
+            double u = v - (double)pred, m = floor(fabs(u) + 0.5 - delta);
+            if (m < 0) m = 0;
+            int64_t qv = pred + (int64_t)(u < 0 ? -m : m);
+            if (qv > MW_COEF_MAX) qv = MW_COEF_MAX;
+            if (qv < -MW_COEF_MAX) qv = -MW_COEF_MAX;
+            q[i] = (int32_t)qv;
+            res[i] = qv - sp[a];
+        }
+    }
+    if (pres)
+        for (size_t i = 0; i < per; i++) {
+            cq->sxy[l] += (double)res[i] * (double)pres[i];
+            cq->sxx[l] += (double)pres[i] * (double)pres[i];
+        }
+    cq->spare = cq->res[l];
+    cq->res[l] = res;
+    cq->have[l] = 1;
+    return MW_OK;
+}
+
 /* ---- paper profile ---- */
 
 #define HUFF_SYMBOLS 256

@@ -29,6 +29,8 @@
  * and checks it exactly within this many multiply-adds. */
 #define RATE_SAMPLE 1000000
 #define EXACT_BUDGET 6e7
+/* The predictive quantiser keeps the errors of at most this many. */
+#define PREDICTIVE_SAMPLE 4000000
 
 typedef struct queued {
     uint8_t *data;
@@ -53,6 +55,8 @@ struct mw_encoder {
     uint64_t seg_start;
     float bmin[3], bmax[3];
 
+    mw_coefquant *cq;      /* the predictive quantiser (default profile) */
+    int quantised;         /* the rows hold their int32 quantised values */
     mw_layout layout;      /* cached for the last segment length */
     mw_bspline *bspline;   /* cached for its level */
 
@@ -107,6 +111,7 @@ void mw_encoder_close(mw_encoder **penc)
     mw_encoder *e = *penc;
     mw_topology_free(&e->topo);
     mw_coeftables_free(&e->ctab);
+    mw_coefquant_destroy(&e->cq);
     free(e->buf);
     free(e->key);
     free(e->scratch_frame);
@@ -273,6 +278,27 @@ static double estimate_sse(const mw_encoder *e, double base, double threshold, s
  * sample of the channels: each channel's error signal is synthesised frame
  * by frame from its coefficients' rounding errors, through the inverse
  * pre-filter, as the decoder would. */
+/* Squared position error summed over the frames of one channel whose
+ * coefficients (one per node) are off by err. */
+static double channel_sse(const mw_encoder *e, const double *err)
+{
+    const mw_layout *L = &e->layout;
+    double p = 0, vel = 0, sse = 0;
+    for (uint32_t t = 0; t < L->n; t++) {
+        double x = 0;
+        for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++)
+            x += L->terms[k].weight * err[L->terms[k].node];
+        if (e->s.prefilter == MW_PREFILTER_POSITION)
+            p = x;
+        else if (e->s.prefilter == MW_PREFILTER_VELOCITY)
+            p += x;
+        else
+            p += (vel += x);
+        sse += p * p;
+    }
+    return sse;
+}
+
 static double exact_rmse(const mw_encoder *e, double base, double threshold)
 {
     const mw_layout *L = &e->layout;
@@ -292,23 +318,58 @@ static double exact_rmse(const mw_encoder *e, double base, double threshold)
             double v = e->buf[(size_t)i * e->nch + c], step = node_step(e, base, i);
             err[i] = v - quantize_value(e, v, step, threshold) * step;
         }
-        double p = 0, vel = 0;
-        for (uint32_t t = 0; t < L->n; t++) {
-            double x = 0;
-            for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++)
-                x += L->terms[k].weight * err[L->terms[k].node];
-            if (e->s.prefilter == MW_PREFILTER_POSITION)
-                p = x;
-            else if (e->s.prefilter == MW_PREFILTER_VELOCITY)
-                p += x;
-            else
-                p += (vel += x);
-            sse += p * p;
-        }
+        sse += channel_sse(e, err);
     }
     free(err);
     /* Scale the sample to all 3V channels, then per vertex and frame. */
     double total = sse * (double)e->nch / (double)sampled;
+    return sqrt(total / ((double)e->topo.nv * L->n));
+}
+
+/* Channels sampled by the exact checks: every stride-th, within the budget;
+ * no more than a few million coefficients kept for the predictive passes. */
+static size_t exact_stride(const mw_encoder *e, size_t max_values)
+{
+    const mw_layout *L = &e->layout;
+    double per_channel = (double)L->count + (double)L->frame_start[L->n];
+    size_t want_channels = (size_t)(EXACT_BUDGET / per_channel) + 1;
+    if (max_values && L->count && want_channels > max_values / L->count)
+        want_channels = max_values / L->count + 1;
+    size_t stride = e->nch > want_channels ? (e->nch + want_channels - 1) / want_channels : 1;
+    if (stride > 1 && stride % 3 == 0)
+        stride++;
+    return stride;
+}
+
+/* One pass of the predictive quantiser at base: the exact RMS vertex error
+ * on the channels every stride-th (errs: count x those channels, scratch);
+ * with store, the rows then hold the quantised values. */
+static double predictive_pass(mw_encoder *e, double base, double delta, int store,
+                              size_t stride, float *errs, int32_t *q)
+{
+    const mw_layout *L = &e->layout;
+    size_t ns = (e->nch + stride - 1) / stride;
+    for (uint32_t i = 0; i < L->count; i++) {
+        double step = node_step(e, base, i);
+        float *row = e->buf + (size_t)i * e->nch;
+        if (mw_coefquant_node(e->cq, row, 1.0 / step, L->nodes[i].level, delta, q) < 0)
+            return INFINITY;
+        for (size_t c = 0, k = 0; c < e->nch; c += stride, k++)
+            errs[(size_t)i * ns + k] = (float)(row[c] - (double)q[c] * step);
+        if (store)
+            memcpy(row, q, e->nch * sizeof(*q));
+    }
+    double *err = malloc((L->count ? L->count : 1) * sizeof(*err));
+    if (!err)
+        return INFINITY;
+    double sse = 0;
+    for (size_t k = 0; k < ns; k++) {
+        for (uint32_t i = 0; i < L->count; i++)
+            err[i] = errs[(size_t)i * ns + k];
+        sse += channel_sse(e, err);
+    }
+    free(err);
+    double total = sse * (double)e->nch / (double)ns;
     return sqrt(total / ((double)e->topo.nv * L->n));
 }
 
@@ -353,8 +414,11 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
         double step = node_step(e, base, i);
         const float *row = e->buf + (size_t)i * e->nch + (size_t)r0 * 3;
         int32_t *q = qbuf + (size_t)(i - i0) * per;
-        for (size_t c = 0; c < per; c++)
-            q[c] = quantize_value(e, row[c], step, threshold);
+        if (e->quantised)
+            memcpy(q, row, per * sizeof(*q));
+        else
+            for (size_t c = 0; c < per; c++)
+                q[c] = quantize_value(e, row[c], step, threshold);
         if (L->nodes[i].s < first) first = L->nodes[i].s;
         if (L->nodes[i].e > last) last = L->nodes[i].e;
     }
@@ -527,6 +591,57 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     return MW_OK;
 }
 
+/* The dead zone of the predictive quantiser: a residual's magnitude rounds
+ * up at 1/2 + DEAD_ZONE instead of 1/2, since a zero residual is far cheaper
+ * to code than a one. H.264 encoders do the same with a rounding offset
+ * below 1/2 (JM: 1/6 for inter blocks, 1/3 for intra, dead zones of 1/3 and
+ * 1/6); the milder one costs less error where the zero saves little. */
+#define DEAD_ZONE (1.0 / 6.0)
+
+/* Requantises the segment with the predictive quantiser, its dead zone
+ * toward the prediction costing some error: steps the base down (error
+ * grows about in proportion to it) until the exact error is under want
+ * again, and leaves the rows quantised. On failure, *base stays the
+ * nearest-rounding one, which meets want. */
+static void predictive_quantiser(mw_encoder *e, double *base, double want)
+{
+    const mw_layout *L = &e->layout;
+    double delta = DEAD_ZONE;
+    if (!e->cq && mw_coefquant_create(&e->cq, &e->topo, e->ctab) < 0)
+        return;
+    size_t stride = exact_stride(e, PREDICTIVE_SAMPLE);
+    size_t ns = (e->nch + stride - 1) / stride;
+    float *errs = malloc(((size_t)L->count * ns + 1) * sizeof(*errs));
+    int32_t *q = malloc((e->nch + 1) * sizeof(*q));
+    if (!errs || !q) {
+        free(errs);
+        free(q);
+        return;
+    }
+    /* A pass rounding to nearest fits the temporal weights. */
+    mw_coefquant_start(e->cq, 1);
+    double b = *base, best = 0;
+    double r = predictive_pass(e, b, 0.0, 0, stride, errs, q);
+    mw_coefquant_start(e->cq, 1);
+    for (int it = 0; it < 8 && isfinite(r); it++) {
+        mw_coefquant_start(e->cq, 0);
+        r = predictive_pass(e, b, delta, 0, stride, errs, q);
+        if (r <= want * 0.999 && b > best)
+            best = b;
+        if (r <= want * 0.999 && r >= want * 0.985)
+            break;
+        b *= want * 0.993 / r;
+    }
+    if (best > 0) {
+        mw_coefquant_start(e->cq, 0);
+        predictive_pass(e, best, delta, 1, stride, errs, q);
+        e->quantised = 1;
+        *base = best;
+    }
+    free(errs);
+    free(q);
+}
+
 /* Chooses the quantiser (base step, threshold) for the segment. */
 static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
 {
@@ -585,6 +700,7 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
         lo *= 0.98 * want / r;
     }
     *base = lo;
+    predictive_quantiser(e, base, want);
 }
 
 static int encode_segment(mw_encoder *e)
@@ -608,7 +724,9 @@ static int encode_segment(mw_encoder *e)
     if ((err = transform_segment(e)) < 0)
         return err;
     choose_quantiser(e, &base, &threshold);
-    if (packetize(e, base, threshold, 0) < 0)
+    int64_t pk = packetize(e, base, threshold, 0);
+    e->quantised = 0;
+    if (pk < 0)
         return MW_ENOMEM;
     e->seg_index++;
     e->seg_start += n;
