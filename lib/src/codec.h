@@ -175,19 +175,21 @@ int mw_coef_read(const uint8_t *data, size_t size, mw_profile profile, const mw_
                  const mw_coeftables *tab, const mw_coefblock *b, int32_t *q);
 
 /* Encoder side, default profile: a quantiser that rounds each value around
- * the coder's own prediction, toward it by delta (0 rounds to nearest), over
- * the whole vertex range. Nodes go in transmission order after
- * mw_coefquant_start; with refit, it takes the temporal weights fitted over
- * the passes since the last refit (zero before any), else it keeps them, so
- * that two passes alike quantise alike. */
+ * the coder's own prediction, to nearest or one step toward it when that
+ * lowers error + lambda x bits (the bits priced by models adapting as the
+ * coder's do), over the whole vertex range. Nodes go in transmission order
+ * after mw_coefquant_start; with refit, it takes the temporal weights fitted
+ * over the passes since the last refit (zero before any), else it keeps
+ * them, so that two passes alike quantise alike. */
 typedef struct mw_coefquant mw_coefquant;
 int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeftables *tab);
 void mw_coefquant_destroy(mw_coefquant **cq); /* takes NULL; clears *cq */
 void mw_coefquant_start(mw_coefquant *cq, int refit);
 /* x: the node's 3V coefficients, quantised with step 1 / inv_step into q
- * (3V, each |q| <= MW_COEF_MAX). MW_OK or MW_ENOMEM. */
+ * (3V, each |q| <= MW_COEF_MAX); lambda in squared steps per bit, 0 rounds
+ * to nearest. MW_OK or MW_ENOMEM. */
 int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigned level,
-                      double delta, int32_t *q);
+                      double lambda, int32_t *q);
 
 /* ---- packet.c: packet syntax ---- */
 

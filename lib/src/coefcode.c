@@ -542,21 +542,28 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t,
     return err;
 }
 
-/* ---- default profile, encoder side: the quantiser that knows the predictor ---- */
+/* ---- default profile, encoder side: the quantiser that knows the coder ---- */
 
-/* Quantises each node as rc_write will see it: value (r, axis) becomes
- * pred + round(x - pred), with the rounding biased toward zero by delta, so
- * that the coded residual leans to zero where that costs little error.
- * pred is the coder's own prediction (spatial from the node's earlier
- * vertices, temporal from the level's previous node) over the whole vertex
- * range and segment; packets that cut either only predict a little worse. */
+/* Quantises each node as rc_write will code it: value (r, axis) becomes
+ * pred + e, pred the coder's own prediction (spatial from the node's earlier
+ * vertices, temporal from the level's previous node) and e the residual
+ * x - pred rounded to nearest, or one step toward zero when that lowers
+ * error + lambda x bits (and leaves q no further from x than zero), the bits priced by models that adapt as the
+ * coder's do, under the coder's contexts (but per level). Predictions and models run over
+ * the whole vertex range and segment; packets that cut either predict and
+ * price a little differently, which only costs a little of the gain. */
 struct mw_coefquant {
     stencils st;
     size_t per;
-    int64_t *res[MAX_LEVELS], *spare;   /* the level's previous node's residuals */
+    int64_t *res[MAX_LEVELS], *spare_res;   /* the level's previous node's residuals */
+    uint32_t *act[MAX_LEVELS], *spare_act;  /* and its min(|e|, ACT_MAX) */
     int have[MAX_LEVELS];
     int beta[MAX_LEVELS];
     double sxy[MAX_LEVELS], sxx[MAX_LEVELS];
+    /* One set of models per level: a level's decisions then depend on that
+     * level's nodes alone, which every order sends in the same order, so
+     * that every order quantises alike. */
+    coef_models m[MAX_LEVELS];
 };
 
 int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeftables *tab)
@@ -580,9 +587,12 @@ void mw_coefquant_destroy(mw_coefquant **pcq)
         return;
     mw_coefquant *cq = *pcq;
     stencils_free(&cq->st);
-    for (int l = 0; l < MAX_LEVELS; l++)
+    for (int l = 0; l < MAX_LEVELS; l++) {
         free(cq->res[l]);
-    free(cq->spare);
+        free(cq->act[l]);
+    }
+    free(cq->spare_res);
+    free(cq->spare_act);
     free(cq);
     *pcq = NULL;
 }
@@ -590,6 +600,7 @@ void mw_coefquant_destroy(mw_coefquant **pcq)
 void mw_coefquant_start(mw_coefquant *cq, int refit)
 {
     for (int l = 0; l < MAX_LEVELS; l++) {
+        models_init(&cq->m[l]);
         cq->have[l] = 0;
         if (!refit)
             continue;
@@ -600,19 +611,36 @@ void mw_coefquant_start(mw_coefquant *cq, int refit)
     }
 }
 
+/* The cost in 1/256 bit of residual magnitude mag (sign neg) under ctx. */
+static inline uint32_t residual_cost(const coef_models *m, int ctx, int sctx, uint64_t mag, int neg)
+{
+    if (!mag)
+        return mw_bitmodel_cost(&m->zero[ctx], 0);
+    return mw_bitmodel_cost(&m->zero[ctx], 1) + mw_bitmodel_cost(&m->sign[sctx], neg) +
+           mw_uintmodel_cost(&m->mag[ctx], (uint32_t)(mag - 1));
+}
+
 int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigned level,
-                      double delta, int32_t *q)
+                      double lambda, int32_t *q)
 {
     size_t per = cq->per;
     int l = level < MAX_LEVELS ? (int)level : MAX_LEVELS - 1;
-    if (!cq->spare && !(cq->spare = malloc((per + 1) * sizeof(*cq->spare))))
+    if (!cq->spare_res && !(cq->spare_res = malloc((per + 1) * sizeof(*cq->spare_res))))
         return MW_ENOMEM;
-    int64_t *res = cq->spare;
+    if (!cq->spare_act && !(cq->spare_act = malloc((per + 1) * sizeof(*cq->spare_act))))
+        return MW_ENOMEM;
+    int64_t *res = cq->spare_res;
+    uint32_t *act = cq->spare_act;
     const int64_t *pres = cq->have[l] ? cq->res[l] : NULL;
+    const uint32_t *pact = cq->have[l] ? cq->act[l] : NULL;
+    coef_models *m = &cq->m[l];
     int beta = cq->beta[l];
+    double lam = lambda / 256.0;
     for (uint32_t r = 0; r < per / 3; r++) {
         int64_t sp[3];
+        uint32_t na[3];
         spatial3(&cq->st, q, r, sp);
+        nbr_activity(&cq->st, act, r, na);
         for (int a = 0; a < 3; a++) {
             size_t i = 3 * (size_t)r + a;
             int64_t tp = pres ? round_shift(beta * pres[i], BETA_SHIFT) : 0;
@@ -620,11 +648,34 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigne
             double v = x[i] * inv_step;
             if (v > MW_COEF_MAX) v = MW_COEF_MAX;
             if (v < -MW_COEF_MAX) v = -MW_COEF_MAX;
-            double u = v - (double)pred, m = floor(fabs(u) + 0.5 - delta);
-            if (m < 0) m = 0;
-            int64_t qv = pred + (int64_t)(u < 0 ? -m : m);
+            double u = v - (double)pred, au = fabs(u);
+            int neg = u < 0;
+            uint64_t mag = (uint64_t)floor(au + 0.5);
+            int ctx = context(na[a], act, pact, i, a);
+            int sctx = tp < 0 ? 0 : tp == 0 ? 1 : 2;
+            if (lam > 0 && mag > 0) {
+                double d0 = (au - (double)mag) * (au - (double)mag);
+                double d1 = (au - (double)(mag - 1)) * (au - (double)(mag - 1));
+                double j0 = d0 + lam * residual_cost(m, ctx, sctx, mag, neg);
+                double j1 = d1 + lam * residual_cost(m, ctx, sctx, mag - 1, neg);
+                /* Never further from v than zero is: sending a value
+                 * must not do worse than leaving it out, as rounding to
+                 * nearest never does. */
+                double q1 = (double)pred + (neg ? -(double)(mag - 1) : (double)(mag - 1));
+                if (j1 < j0 && fabs(v - q1) <= fabs(v))
+                    mag--;
+            }
+            int64_t qv = pred + (neg ? -(int64_t)mag : (int64_t)mag);
             if (qv > MW_COEF_MAX) qv = MW_COEF_MAX;
             if (qv < -MW_COEF_MAX) qv = -MW_COEF_MAX;
+            int64_t e = qv - pred;
+            uint64_t em = (uint64_t)(e < 0 ? -e : e);
+            mw_bitmodel_update(&m->zero[ctx], e != 0);
+            if (e) {
+                mw_bitmodel_update(&m->sign[sctx], e < 0);
+                mw_uintmodel_update(&m->mag[ctx], (uint32_t)(em - 1));
+            }
+            act[i] = em < ACT_MAX ? (uint32_t)em : ACT_MAX;
             q[i] = (int32_t)qv;
             res[i] = qv - sp[a];
         }
@@ -634,8 +685,10 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigne
             cq->sxy[l] += (double)res[i] * (double)pres[i];
             cq->sxx[l] += (double)pres[i] * (double)pres[i];
         }
-    cq->spare = cq->res[l];
+    cq->spare_res = cq->res[l];
+    cq->spare_act = cq->act[l];
     cq->res[l] = res;
+    cq->act[l] = act;
     cq->have[l] = 1;
     return MW_OK;
 }

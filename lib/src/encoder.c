@@ -344,7 +344,7 @@ static size_t exact_stride(const mw_encoder *e, size_t max_values)
 /* One pass of the predictive quantiser at base: the exact RMS vertex error
  * on the channels every stride-th (errs: count x those channels, scratch);
  * with store, the rows then hold the quantised values. */
-static double predictive_pass(mw_encoder *e, double base, double delta, int store,
+static double predictive_pass(mw_encoder *e, double base, double lambda, int store,
                               size_t stride, float *errs, int32_t *q)
 {
     const mw_layout *L = &e->layout;
@@ -352,7 +352,7 @@ static double predictive_pass(mw_encoder *e, double base, double delta, int stor
     for (uint32_t i = 0; i < L->count; i++) {
         double step = node_step(e, base, i);
         float *row = e->buf + (size_t)i * e->nch;
-        if (mw_coefquant_node(e->cq, row, 1.0 / step, L->nodes[i].level, delta, q) < 0)
+        if (mw_coefquant_node(e->cq, row, 1.0 / step, L->nodes[i].level, lambda, q) < 0)
             return INFINITY;
         for (size_t c = 0, k = 0; c < e->nch; c += stride, k++)
             errs[(size_t)i * ns + k] = (float)(row[c] - (double)q[c] * step);
@@ -591,22 +591,21 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     return MW_OK;
 }
 
-/* The dead zone of the predictive quantiser: a residual's magnitude rounds
- * up at 1/2 + DEAD_ZONE instead of 1/2, since a zero residual is far cheaper
- * to code than a one. H.264 encoders do the same with a rounding offset
- * below 1/2 (JM: 1/6 for inter blocks, 1/3 for intra, dead zones of 1/3 and
- * 1/6); the milder one costs less error where the zero saves little. */
-#define DEAD_ZONE (1.0 / 6.0)
+/* The rate-distortion trade of the predictive quantiser, in squared steps
+ * per bit: the slope of D(R) = D0 2^(-2R) at D = step^2 / 12 is
+ * (ln 2 / 6) step^2 per bit, the high-rate law of a uniform quantiser
+ * (H.264's mode-decision lambda, 0.85 2^((QP - 12) / 3), is 0.13 step^2). */
+#define RDO_LAMBDA 0.11552453
 
-/* Requantises the segment with the predictive quantiser, its dead zone
- * toward the prediction costing some error: steps the base down (error
- * grows about in proportion to it) until the exact error is under want
- * again, and leaves the rows quantised. On failure, *base stays the
- * nearest-rounding one, which meets want. */
+/* Requantises the segment with the predictive quantiser, whose trades of
+ * error for bits cost some error: searches the base again (the error grows
+ * about in proportion to it) until the exact error, from the real quantised
+ * values, is just under want, and leaves the rows quantised. On failure
+ * *base stays the nearest-rounding one, which meets want. */
 static void predictive_quantiser(mw_encoder *e, double *base, double want)
 {
     const mw_layout *L = &e->layout;
-    double delta = DEAD_ZONE;
+    double lambda = RDO_LAMBDA;
     if (!e->cq && mw_coefquant_create(&e->cq, &e->topo, e->ctab) < 0)
         return;
     size_t stride = exact_stride(e, PREDICTIVE_SAMPLE);
@@ -620,21 +619,29 @@ static void predictive_quantiser(mw_encoder *e, double *base, double want)
     }
     /* A pass rounding to nearest fits the temporal weights. */
     mw_coefquant_start(e->cq, 1);
-    double b = *base, best = 0;
+    double b = *base, best = 0, fail = INFINITY;
     double r = predictive_pass(e, b, 0.0, 0, stride, errs, q);
     mw_coefquant_start(e->cq, 1);
     for (int it = 0; it < 8 && isfinite(r); it++) {
         mw_coefquant_start(e->cq, 0);
-        r = predictive_pass(e, b, delta, 0, stride, errs, q);
-        if (r <= want * 0.999 && b > best)
-            best = b;
-        if (r <= want * 0.999 && r >= want * 0.985)
-            break;
+        r = predictive_pass(e, b, lambda, 0, stride, errs, q);
+        if (r <= want * 0.999) {
+            if (b > best)
+                best = b;
+            if (r >= want * 0.985)
+                break;
+        } else if (b < fail) {
+            fail = b;
+        }
+        /* The error is about proportional to the base, but the decisions
+         * make it a little rough: stay inside what has been measured. */
         b *= want * 0.993 / r;
+        if (best > 0 && isfinite(fail) && (b <= best || b >= fail))
+            b = sqrt(best * fail);
     }
     if (best > 0) {
         mw_coefquant_start(e->cq, 0);
-        predictive_pass(e, best, delta, 1, stride, errs, q);
+        predictive_pass(e, best, lambda, 1, stride, errs, q);
         e->quantised = 1;
         *base = best;
     }

@@ -136,6 +136,50 @@ uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
     return cost + cost_table[(p >> 8) & 127];
 }
 
+void mw_bitmodel_update(mw_bitmodel *m, int bit)
+{
+    model_update(m, bit ? ~0u : 0u);
+}
+
+/* What mw_rc_encode_uint would cost for value, bypassed bits included. */
+uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value)
+{
+    int k = 0;
+    while (k < 32 && value >> k)
+        k++;
+    uint32_t cost = 0;
+    for (int i = 0; i < k; i++)
+        cost += mw_bitmodel_cost(&m->length[i], 1);
+    if (k < MW_UINT_MAX_BITS)
+        cost += mw_bitmodel_cost(&m->length[k], 0);
+    int rest = k - 1;
+    unsigned node = 1;
+    for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++) {
+        int bit = (value >> --rest) & 1;
+        cost += mw_bitmodel_cost(&m->mantissa[k][node], bit);
+        node = node * 2 + (unsigned)bit;
+    }
+    return cost + (rest > 0 ? 256u * (uint32_t)rest : 0);
+}
+
+void mw_uintmodel_update(mw_uintmodel *m, uint32_t value)
+{
+    int k = 0;
+    while (k < 32 && value >> k)
+        k++;
+    for (int i = 0; i < k; i++)
+        mw_bitmodel_update(&m->length[i], 1);
+    if (k < MW_UINT_MAX_BITS)
+        mw_bitmodel_update(&m->length[k], 0);
+    int rest = k - 1;
+    unsigned node = 1;
+    for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++) {
+        int bit = (value >> --rest) & 1;
+        mw_bitmodel_update(&m->mantissa[k][node], bit);
+        node = node * 2 + (unsigned)bit;
+    }
+}
+
 /* ---- encoder ---- */
 
 void mw_rc_enc_init(mw_rc_enc *e)

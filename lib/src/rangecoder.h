@@ -68,5 +68,10 @@ uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
 
 /* Estimated cost in 1/256 bit of coding bit with model m (for encoder decisions). */
 uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
+/* The same for mw_rc_encode_uint, and the model updates coding would make
+ * (encoder decisions that simulate the coder). */
+uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value);
+void mw_bitmodel_update(mw_bitmodel *m, int bit);
+void mw_uintmodel_update(mw_uintmodel *m, uint32_t value);
 
 #endif
