@@ -658,6 +658,8 @@ struct mw_coefquant {
     int64_t *res[MAX_LEVELS], *spare_res;   /* the level's previous node's residuals */
     uint32_t *act[MAX_LEVELS], *spare_act;  /* and its min(|e|, ACT_MAX) */
     int have[MAX_LEVELS];
+    int zero[MAX_LEVELS];      /* the level's previous node is zero throughout */
+    double energy[MAX_LEVELS]; /* sum of its residuals squared */
     int beta[MAX_LEVELS];
     double sxy[MAX_LEVELS], sxx[MAX_LEVELS];
     /* One set of models per level: a level's decisions then depend on that
@@ -702,6 +704,7 @@ void mw_coefquant_start(mw_coefquant *cq, int refit)
     for (int l = 0; l < MAX_LEVELS; l++) {
         models_init(&cq->m[l]);
         cq->have[l] = 0;
+        cq->zero[l] = 0;
         if (!refit)
             continue;
         double bq = cq->sxx[l] > 0 ? floor(cq->sxy[l] / cq->sxx[l] * (1 << BETA_SHIFT) + 0.5) : 0;
@@ -729,10 +732,30 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigne
         return MW_ENOMEM;
     if (!cq->spare_act && !(cq->spare_act = malloc((per + 1) * sizeof(*cq->spare_act))))
         return MW_ENOMEM;
+    /* A node whose every value rounds to zero stays zero (nothing to
+     * predict from, and no value may move further from its coefficient
+     * than zero): the coder sends it as one flag, so it neither costs the
+     * per-value work here nor teaches the models anything. As a previous
+     * node it predicts like zeros; the temporal fit still counts the pair
+     * (rc_write does). Most fine nodes of smooth motion are such. */
+    float xmax = 0;
+    for (size_t i = 0; i < per; i++) {
+        float ax = fabsf(x[i]);
+        xmax = ax > xmax ? ax : xmax;
+    }
+    if ((double)xmax * inv_step < 0.5) {
+        memset(q, 0, per * sizeof(*q));
+        if (cq->have[l] && !cq->zero[l])
+            cq->sxx[l] += cq->energy[l];
+        cq->have[l] = 1;
+        cq->zero[l] = 1;
+        return MW_OK;
+    }
     int64_t *res = cq->spare_res;
     uint32_t *act = cq->spare_act;
-    const int64_t *pres = cq->have[l] ? cq->res[l] : NULL;
-    const uint32_t *pact = cq->have[l] ? cq->act[l] : NULL;
+    int prev_nonzero = cq->have[l] && !cq->zero[l];
+    const int64_t *pres = prev_nonzero ? cq->res[l] : NULL;
+    const uint32_t *pact = prev_nonzero ? cq->act[l] : NULL;
     coef_models *m = &cq->m[l];
     int beta = cq->beta[l];
     double lam = lambda / 256.0;
@@ -770,26 +793,31 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigne
             if (qv < -MW_COEF_MAX) qv = -MW_COEF_MAX;
             int64_t e = qv - pred;
             uint64_t em = (uint64_t)(e < 0 ? -e : e);
-            mw_bitmodel_update(&m->zero[ctx], e != 0);
+            mw_bitmodel_learn(&m->zero[ctx], e != 0);
             if (e) {
-                mw_bitmodel_update(&m->sign[sctx], e < 0);
-                mw_uintmodel_update(&m->mag[ctx], (uint32_t)(em - 1));
+                mw_bitmodel_learn(&m->sign[sctx], e < 0);
+                mw_uintmodel_learn(&m->mag[ctx], (uint32_t)(em - 1));
             }
             act[i] = em < ACT_MAX ? (uint32_t)em : ACT_MAX;
             q[i] = (int32_t)qv;
             res[i] = qv - sp[a];
         }
     }
-    if (pres)
-        for (size_t i = 0; i < per; i++) {
+    double energy = 0;
+    for (size_t i = 0; i < per; i++)
+        energy += (double)res[i] * (double)res[i];
+    if (pres) {
+        for (size_t i = 0; i < per; i++)
             cq->sxy[l] += (double)res[i] * (double)pres[i];
-            cq->sxx[l] += (double)pres[i] * (double)pres[i];
-        }
+        cq->sxx[l] += cq->energy[l];
+    }
     cq->spare_res = cq->res[l];
     cq->spare_act = cq->act[l];
     cq->res[l] = res;
     cq->act[l] = act;
     cq->have[l] = 1;
+    cq->zero[l] = 0;
+    cq->energy[l] = energy;
     return MW_OK;
 }
 

@@ -109,9 +109,9 @@ uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
     return cost + cost_table[(p >> 8) & 127];
 }
 
-void mw_bitmodel_update(mw_bitmodel *m, int bit)
+void mw_bitmodel_learn(mw_bitmodel *m, int bit)
 {
-    model_update(m, bit ? ~0u : 0u);
+    mw_bitmodel_update(m, bit ? ~0u : 0u);
 }
 
 /* What mw_rc_encode_uint would cost for value, bypassed bits included. */
@@ -135,20 +135,20 @@ uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value)
     return cost + (rest > 0 ? 256u * (uint32_t)rest : 0);
 }
 
-void mw_uintmodel_update(mw_uintmodel *m, uint32_t value)
+void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value)
 {
     int k = 0;
     while (k < 32 && value >> k)
         k++;
     for (int i = 0; i < k; i++)
-        mw_bitmodel_update(&m->length[i], 1);
+        mw_bitmodel_learn(&m->length[i], 1);
     if (k < MW_UINT_MAX_BITS)
-        mw_bitmodel_update(&m->length[k], 0);
+        mw_bitmodel_learn(&m->length[k], 0);
     int rest = k - 1;
     unsigned node = 1;
     for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++) {
         int bit = (value >> --rest) & 1;
-        mw_bitmodel_update(&m->mantissa[k][node], bit);
+        mw_bitmodel_learn(&m->mantissa[k][node], bit);
         node = node * 2 + (unsigned)bit;
     }
 }

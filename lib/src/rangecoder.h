@@ -71,8 +71,8 @@ uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
 /* The same for mw_rc_encode_uint, and the model updates coding would make
  * (encoder decisions that simulate the coder). */
 uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value);
-void mw_bitmodel_update(mw_bitmodel *m, int bit);
-void mw_uintmodel_update(mw_uintmodel *m, uint32_t value);
+void mw_bitmodel_learn(mw_bitmodel *m, int bit);
+void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value);
 
 /* ---- inline: a decision costs a few instructions, and the coefficient
  * decoder makes one or more per value, so these are in the header ---- */
