@@ -162,12 +162,17 @@ void mw_coeftables_free(mw_coeftables **tab); /* takes NULL; clears *tab */
 
 /* Quantised coefficients of one packet: count nodes, each of 3 * nvr values
  * (vertex positions r0 .. r0 + nvr in traversal order, x y z interleaved),
- * with each node's level (0 for c^0, j + 1 for d^j). */
+ * with each node's level (0 for c^0, j + 1 for d^j). Node k's values are at
+ * q + k * stride (stride 0: 3 * nvr, one after the other). nonzero, if not
+ * NULL, says per node whether any of its values is nonzero, so that the
+ * writer need not scan them. */
 typedef struct mw_coefblock {
-    const int32_t *q;      /* count * 3 * nvr, each |q| <= MW_COEF_MAX */
+    const int32_t *q;      /* each |q| <= MW_COEF_MAX */
     const uint8_t *level;  /* count */
     uint32_t count;
     uint32_t r0, nvr;
+    size_t stride;
+    const uint8_t *nonzero;
 } mw_coefblock;
 
 int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,

@@ -463,15 +463,22 @@ static void spatial_residuals(const stencils *st, const int32_t *q, uint32_t nvr
 
 static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const mw_coefblock *b)
 {
-    size_t per = (size_t)b->nvr * 3;
+    size_t per = (size_t)b->nvr * 3, stride = b->stride ? b->stride : per;
     const stencils *st = get_stencils(tab, t, b->r0, b->nvr);
     if (!st || work_reserve(tab, per) < 0)
         return MW_ENOMEM;
     uint8_t *any = malloc(b->count + 1);
     if (!any)
         return MW_ENOMEM;
-    for (uint32_t k = 0; k < b->count; k++)
-        any[k] = (uint8_t)node_any(b->q + k * per, per);
+    /* The last node of each level: its residuals are wanted in the first
+     * pass only to pair with a previous node (no later one looks back). */
+    uint32_t last[MAX_LEVELS];
+    for (int l = 0; l < MAX_LEVELS; l++)
+        last[l] = UINT32_MAX;
+    for (uint32_t k = 0; k < b->count; k++) {
+        any[k] = b->nonzero ? b->nonzero[k] != 0 : (uint8_t)node_any(b->q + k * stride, per);
+        last[level_of(b, k)] = k;
+    }
     /* First pass: each level's temporal weight, by least squares over the
      * packet's pairs of consecutive nonzero nodes of that level. The
      * residuals are computed again while coding rather than kept for every
@@ -483,8 +490,8 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     for (uint32_t k = 0; k < b->count; k++) {
         int l = level_of(b, k), prev, had;
         int slot = track_begin(&tr, l, any[k], &prev, &had);
-        if (slot >= 0)
-            spatial_residuals(st, b->q + k * per, b->nvr, tab->res[slot]);
+        if (slot >= 0 && (k != last[l] || prev >= 0))
+            spatial_residuals(st, b->q + k * stride, b->nvr, tab->res[slot]);
         /* A zero node after a nonzero one still counts its pair (the fit
          * is pulled toward 0, as it should be). */
         if (prev >= 0) {
@@ -522,7 +529,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
         }
         int64_t *res = tab->res[slot];
         uint32_t *act = tab->act[slot];
-        spatial_residuals(st, b->q + k * per, b->nvr, res);
+        spatial_residuals(st, b->q + k * stride, b->nvr, res);
         const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
         const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr; r++) {
@@ -640,10 +647,11 @@ static uint32_t huff_symbol(int32_t v, uint32_t *escaped)
 
 static int huff_write(mw_bytes *w, const mw_coefblock *b)
 {
-    size_t total = (size_t)b->count * b->nvr * 3;
+    size_t per = (size_t)b->nvr * 3, stride = b->stride ? b->stride : per;
     uint32_t freq[HUFF_SYMBOLS] = {0}, z;
-    for (size_t i = 0; i < total; i++)
-        freq[huff_symbol(b->q[i], &z)]++;
+    for (uint32_t k = 0; k < b->count; k++)
+        for (size_t i = 0; i < per; i++)
+            freq[huff_symbol(b->q[k * stride + i], &z)]++;
     uint8_t len[HUFF_SYMBOLS];
     mw_huff_encoder *enc = malloc(sizeof(*enc));
     if (!enc)
@@ -656,12 +664,13 @@ static int huff_write(mw_bytes *w, const mw_coefblock *b)
     mw_bitwriter bw;
     mw_bitwriter_init(&bw);
     mw_huff_write_lengths(&bw, len, HUFF_SYMBOLS);
-    for (size_t i = 0; i < total; i++) {
-        uint32_t s = huff_symbol(b->q[i], &z);
-        mw_huff_put(&bw, enc, (int)s);
-        if (s == HUFF_ESCAPE)
-            mw_bitwriter_put(&bw, z, 32);
-    }
+    for (uint32_t k = 0; k < b->count; k++)
+        for (size_t i = 0; i < per; i++) {
+            uint32_t s = huff_symbol(b->q[k * stride + i], &z);
+            mw_huff_put(&bw, enc, (int)s);
+            if (s == HUFF_ESCAPE)
+                mw_bitwriter_put(&bw, z, 32);
+        }
     mw_bitwriter_flush(&bw);
     mw_bytes_put(w, bw.out.buf, bw.out.size);
     int err = bw.out.error || w->error ? MW_ENOMEM : MW_OK;

@@ -43,8 +43,10 @@ struct mw_encoder {
     size_t nch;            /* 3 * V */
     uint32_t seg_len;      /* frames per segment */
 
-    float *buf;            /* frames, then coefficient rows, of the current segment */
+    float *buf;            /* frames, then coefficient rows, of the current segment,
+                              then the rows quantised in place (int32_t) */
     size_t buf_rows;
+    int quantised;         /* buf holds quantised rows */
     uint32_t nbuf;         /* frames buffered */
     float *key;            /* the current segment's key, as the decoder has it */
     float *scratch_frame;
@@ -54,6 +56,8 @@ struct mw_encoder {
     float bmin[3], bmax[3];
 
     mw_layout layout;      /* cached for the last segment length */
+    uint8_t *level;        /* per node of the layout, its level */
+    uint8_t *nonzero;      /* per node, whether its quantised row is nonzero */
     mw_bspline *bspline;   /* cached for its level */
 
     queued *q;
@@ -111,6 +115,8 @@ void mw_encoder_close(mw_encoder **penc)
     free(e->key);
     free(e->scratch_frame);
     mw_layout_free(&e->layout);
+    free(e->level);
+    free(e->nonzero);
     mw_bspline_destroy(&e->bspline);
     for (size_t i = 0; i < e->q_count; i++)
         free(e->q[(e->q_head + i) % e->q_cap].data);
@@ -342,19 +348,29 @@ static void emit_key(mw_encoder *e, const float *frame0, double step)
     enqueue(e, &b, &meta);
 }
 
-/* Codes nodes [i0, i1) over vertex positions [r0, r0 + nvr) into b (head + body). */
+/* Codes nodes [i0, i1) over vertex positions [r0, r0 + nvr) into b (head +
+ * body): from the rows quantised in place, else quantised into qbuf (room
+ * for their (i1 - i0) * 3 * nvr values). */
 static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uint32_t r0,
                        uint32_t nvr, double base, double threshold, int32_t *qbuf)
 {
     const mw_layout *L = &e->layout;
     size_t per = (size_t)nvr * 3;
     uint32_t first = UINT32_MAX, last = 0;
+    mw_coefblock blk = {qbuf, e->level + i0, i1 - i0, r0, nvr, 0, NULL};
+    if (e->quantised) {
+        blk.q = (const int32_t *)e->buf + (size_t)i0 * e->nch + (size_t)r0 * 3;
+        blk.stride = e->nch;
+        blk.nonzero = nvr == e->topo.nv ? e->nonzero + i0 : NULL;
+    }
     for (uint32_t i = i0; i < i1; i++) {
-        double step = node_step(e, base, i);
-        const float *row = e->buf + (size_t)i * e->nch + (size_t)r0 * 3;
-        int32_t *q = qbuf + (size_t)(i - i0) * per;
-        for (size_t c = 0; c < per; c++)
-            q[c] = quantize_value(e, row[c], step, threshold);
+        if (!e->quantised) {
+            double step = node_step(e, base, i);
+            const float *row = e->buf + (size_t)i * e->nch + (size_t)r0 * 3;
+            int32_t *q = qbuf + (size_t)(i - i0) * per;
+            for (size_t c = 0; c < per; c++)
+                q[c] = quantize_value(e, row[c], step, threshold);
+        }
         if (L->nodes[i].s < first) first = L->nodes[i].s;
         if (L->nodes[i].e > last) last = L->nodes[i].e;
     }
@@ -372,15 +388,25 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     h.step = (float)base;
     b->size = 0;
     mw_packet_head_write(b, &h);
-    uint8_t *level = malloc(i1 - i0);
-    if (!level)
-        return MW_ENOMEM;
-    for (uint32_t i = i0; i < i1; i++)
-        level[i - i0] = (uint8_t)L->nodes[i].level;
-    mw_coefblock blk = {qbuf, level, i1 - i0, r0, nvr};
-    int err = mw_coef_write(b, e->s.profile, &e->topo, e->ctab, &blk);
-    free(level);
-    return err;
+    return mw_coef_write(b, e->s.profile, &e->topo, e->ctab, &blk);
+}
+
+/* Quantises the segment's rows in place, each value into the int32_t that
+ * takes its float's room, and notes which rows are nonzero. */
+static void quantize_segment(mw_encoder *e, double base, double threshold)
+{
+    for (uint32_t i = 0; i < e->layout.count; i++) {
+        double step = node_step(e, base, i);
+        const float *row = e->buf + (size_t)i * e->nch;
+        int32_t *q = (int32_t *)e->buf + (size_t)i * e->nch;
+        int32_t any = 0;
+        for (size_t c = 0; c < e->nch; c++) {
+            q[c] = quantize_value(e, row[c], step, threshold);
+            any |= q[c];
+        }
+        e->nonzero[i] = any != 0;
+    }
+    e->quantised = 1;
 }
 
 static int grow_qbuf(int32_t **qbuf, size_t *cap, size_t need)
@@ -410,7 +436,7 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
     int64_t total = 0;
     size_t *alone = malloc((L->count ? L->count : 1) * sizeof(*alone));
     uint8_t *sent = calloc(L->count ? L->count : 1, 1);
-    if (!alone || !sent || grow_qbuf(&qbuf, &qcap, e->nch) < 0)
+    if (!alone || !sent || (!e->quantised && grow_qbuf(&qbuf, &qcap, e->nch) < 0))
         total = -1;
     for (uint32_t i = 0; i < L->count && total >= 0; i++) {
         if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold, qbuf) < 0)
@@ -437,7 +463,7 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
             while (j < L->count && alone[j] <= 2 * target && est + alone[j] <= target)
                 est += alone[j++];
         }
-        if (grow_qbuf(&qbuf, &qcap, (size_t)(j - i) * e->nch) < 0) {
+        if (!e->quantised && grow_qbuf(&qbuf, &qcap, (size_t)(j - i) * e->nch) < 0) {
             total = -1;
             break;
         }
@@ -516,9 +542,21 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     if (e->layout.n == n && e->layout.nodes)
         return MW_OK;
     mw_layout_free(&e->layout);
+    free(e->level);
+    free(e->nonzero);
+    e->level = e->nonzero = NULL;
     int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter);
     if (err < 0)
         return err;
+    uint32_t cnt = e->layout.count ? e->layout.count : 1;
+    e->level = malloc(cnt);
+    e->nonzero = malloc(cnt);
+    if (!e->level || !e->nonzero) {
+        mw_layout_free(&e->layout);
+        return MW_ENOMEM;
+    }
+    for (uint32_t i = 0; i < e->layout.count; i++)
+        e->level[i] = (uint8_t)e->layout.nodes[i].level;
     if (!e->bspline || mw_bspline_levels(e->bspline) != e->layout.J) {
         mw_bspline_destroy(&e->bspline);
         if (mw_bspline_create(&e->bspline, e->layout.J) < 0)
@@ -608,7 +646,10 @@ static int encode_segment(mw_encoder *e)
     if ((err = transform_segment(e)) < 0)
         return err;
     choose_quantiser(e, &base, &threshold);
-    if (packetize(e, base, threshold, 0) < 0)
+    quantize_segment(e, base, threshold);
+    int64_t bytes = packetize(e, base, threshold, 0);
+    e->quantised = 0;
+    if (bytes < 0)
         return MW_ENOMEM;
     e->seg_index++;
     e->seg_start += n;
