@@ -6,6 +6,7 @@
 #ifndef MW_CODEC_H
 #define MW_CODEC_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -98,12 +99,14 @@ void mw_prefilter_forward(mw_prefilter pf, const float *frames, size_t fstride,
 double mw_keep_threshold(const float *v, size_t n, double keep);
 /* |quantised value| <= this (MW_COEF_MAX of coefcode.c below). */
 #define MW_QUANT_MAX 268435455.0
+/* c / step rounded half away from zero, clamped to +-MW_QUANT_MAX. Written
+ * without branches (truncation is symmetric: the sign can go on last), so
+ * that loops of it vectorise. */
 static inline int32_t mw_quantize(double c, double step)
 {
-    double q = c / step;
-    if (q > MW_QUANT_MAX) q = MW_QUANT_MAX;
-    if (q < -MW_QUANT_MAX) q = -MW_QUANT_MAX;
-    return (int32_t)(q < 0 ? -(int64_t)(-q + 0.5) : (int64_t)(q + 0.5));
+    double q = c / step, a = fabs(q);
+    a = a < MW_QUANT_MAX ? a : MW_QUANT_MAX;
+    return (int32_t)copysign(a + 0.5, q);
 }
 
 /* Per-node quantiser step of the default profile: base / norm, so that every

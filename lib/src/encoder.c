@@ -252,26 +252,24 @@ static int32_t quantize_value(const mw_encoder *e, double c, double step, double
     return mw_quantize(c, step);
 }
 
-/* Estimated squared position error summed over the sampled coefficients,
- * weighted by each node's energy in position space; cross terms between
- * nodes are ignored (they average out for independent rounding errors). */
-static double estimate_sse(const mw_encoder *e, double base, double threshold, size_t cstride,
-                           size_t *sampled)
+/* Estimated squared position error summed over the sampled coefficients
+ * (ns of every node, node after node), weighted by each node's energy in
+ * position space; cross terms between nodes are ignored (they average out
+ * for independent rounding errors). */
+static double estimate_sse(const mw_encoder *e, const float *sample, size_t ns, double base,
+                           double threshold)
 {
     double sse = 0;
-    size_t cnt = 0;
     const mw_layout *L = &e->layout;
     for (uint32_t i = 0; i < L->count; i++) {
         double step = node_step(e, base, i), w2 = L->norm[i] * L->norm[i], s = 0;
-        const float *row = e->buf + (size_t)i * e->nch;
-        for (size_t c = 0; c < e->nch; c += cstride) {
+        const float *row = sample + (size_t)i * ns;
+        for (size_t c = 0; c < ns; c++) {
             double v = row[c], err = v - quantize_value(e, v, step, threshold) * step;
             s += err * err;
-            cnt++;
         }
         sse += s * w2;
     }
-    *sampled = cnt;
     return sse;
 }
 
@@ -603,16 +601,27 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
         cstride++;
     double want = e->s.rmse * diag;
     double lo = want * 0.5, hi = want * 4096;
+    /* The sample, gathered once: the bisection reads it 30 times. */
+    size_t ns = (e->nch + cstride - 1) / cstride, cnt = ns * L->count;
+    float *sample = malloc((cnt ? cnt : 1) * sizeof(*sample));
+    if (!sample) {
+        e->error = 1;
+        *base = hi;
+        return;
+    }
+    for (uint32_t i = 0; i < L->count; i++)
+        for (size_t j = 0; j < ns; j++)
+            sample[(size_t)i * ns + j] = e->buf[(size_t)i * e->nch + j * cstride];
     for (int it = 0; it < 30; it++) {
         double mid = sqrt(lo * hi);
-        size_t cnt;
-        double sse = estimate_sse(e, mid, 0.0, cstride, &cnt);
+        double sse = estimate_sse(e, sample, ns, mid, 0.0);
         /* sse sums squared coordinate errors over the sample; one vertex
          * has three coordinates and the segment n frames. */
         double frac = cnt ? (double)cnt / (double)total : 1;
         double mse_vertex = sse / frac / ((double)e->topo.nv * L->n);
         if (sqrt(mse_vertex) > want) hi = mid; else lo = mid;
     }
+    free(sample);
     /* The estimate ignores cross terms between overlapping basis functions;
      * check the real error and step down until the target holds. */
     for (int it = 0; it < 12; it++) {
