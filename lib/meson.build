@@ -4,6 +4,7 @@ lib_sources = files(
   'src/record.c',      # .mwv record framing and CRC
   'src/rangecoder.c',  # adaptive binary range coder (default profile)
   'src/huffman.c',     # canonical Huffman (paper profile)
+  'src/bigbuf.c',      # large work buffers (huge pages where offered)
   'src/filter.c',      # position / velocity / acceleration pre-filters
   'src/bspline.c',     # cubic B-spline wavelets on the interval
   'src/quant.c',       # thresholds and quantisers
@@ -25,9 +26,14 @@ lib_sources = files(
 
 lib_inc = include_directories('include')
 
+lib_args = ['-DMW_BUILDING_LIBRARY']
+if cc.has_header_symbol('sys/mman.h', 'MADV_HUGEPAGE', prefix : '#define _DEFAULT_SOURCE')
+  lib_args += '-DMW_HAVE_MADV_HUGEPAGE'
+endif
+
 libmeshwave = library('meshwave', lib_sources,
   include_directories : lib_inc,
-  c_args : ['-DMW_BUILDING_LIBRARY'],
+  c_args : lib_args,
   gnu_symbol_visibility : 'hidden',
   dependencies : [libm],
   version : meson.project_version(),

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bigbuf.h"
 #include "codec.h"
 
 /* Channels transformed together: enough for the inner loops to vectorise,
@@ -526,8 +527,12 @@ static int transform_segment(mw_encoder *e)
         for (uint32_t i = 0; i < L->count; i++) {
             const double *src = x + (size_t)L->nodes[i].row * BLOCK_CHANNELS;
             float *dst = e->buf + (size_t)i * e->nch + c0;
-            for (size_t c = 0; c < nb; c++)
-                dst[c] = (float)src[c];
+            if (nb == BLOCK_CHANNELS) /* a constant trip count: vectorised */
+                for (size_t c = 0; c < BLOCK_CHANNELS; c++)
+                    dst[c] = (float)src[c];
+            else
+                for (size_t c = 0; c < nb; c++)
+                    dst[c] = (float)src[c];
         }
     }
     free(x);
@@ -641,7 +646,7 @@ static int encode_segment(mw_encoder *e)
     if (err < 0)
         return err;
     if (e->layout.count > e->buf_rows) {
-        float *nb = realloc(e->buf, (size_t)e->layout.count * e->nch * sizeof(float));
+        float *nb = mw_bigbuf_realloc(e->buf, (size_t)e->layout.count * e->nch * sizeof(float));
         if (!nb)
             return MW_ENOMEM;
         e->buf = nb;
@@ -725,12 +730,20 @@ int mw_encoder_send_frame(mw_encoder *e, const float *xyz)
         if (!isfinite(xyz[i]))
             return MW_EINVAL;
     if (e->nbuf >= e->buf_rows) {
-        /* Room for the frames; the node rows, a few more, are made room for
-         * when the segment is coded. An animation of unknown length grows. */
+        /* Room for the frames and for the node rows of a full segment, a
+         * few more: growing it later would copy it (realloc does not always
+         * move pages). An animation of unknown length grows. */
         size_t rows = (size_t)e->seg_len + 8;
-        if (e->s.total_frames == 0 && e->s.segment_frames == 0)
+        if (e->s.total_frames == 0 && e->s.segment_frames == 0) {
             rows = e->buf_rows ? e->buf_rows * 2 : 256;
-        float *nb = realloc(e->buf, rows * e->nch * sizeof(float));
+        } else {
+            int err = prepare_layout(e, e->seg_len);
+            if (err < 0)
+                return err;
+            if (e->layout.count > rows)
+                rows = e->layout.count;
+        }
+        float *nb = mw_bigbuf_realloc(e->buf, rows * e->nch * sizeof(float));
         if (!nb)
             return MW_ENOMEM;
         e->buf = nb;

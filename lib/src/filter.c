@@ -17,6 +17,30 @@
  */
 #include "codec.h"
 
+/* Channels a row is done in at a time: a constant trip count lets the
+ * compiler vectorise the loops (any remainder goes one at a time). */
+#define RUN 16
+
+static inline void pf_run(mw_prefilter pf, const float *restrict p0, const float *restrict p1,
+                          const float *restrict p2, const float *restrict ref,
+                          double *restrict row, size_t w)
+{
+    switch (pf) {
+    case MW_PREFILTER_POSITION:
+        for (size_t c = 0; c < w; c++)
+            row[c] = (double)p0[c] - (double)ref[c];
+        break;
+    case MW_PREFILTER_VELOCITY:
+        for (size_t c = 0; c < w; c++)
+            row[c] = (double)p0[c] - (double)p1[c];
+        break;
+    case MW_PREFILTER_ACCELERATION:
+        for (size_t c = 0; c < w; c++)
+            row[c] = (double)p0[c] - 2.0 * (double)p1[c] + (double)p2[c];
+        break;
+    }
+}
+
 void mw_prefilter_forward(mw_prefilter pf, const float *frames, size_t fstride,
                           const float *ref, uint32_t n, size_t m, size_t nch,
                           double *x, size_t xstride)
@@ -26,20 +50,11 @@ void mw_prefilter_forward(mw_prefilter pf, const float *frames, size_t fstride,
         const float *p1 = k >= 1 ? p0 - fstride : ref;
         const float *p2 = k >= 2 ? p0 - 2 * fstride : ref;
         double *row = x + (size_t)k * xstride;
-        switch (pf) {
-        case MW_PREFILTER_POSITION:
-            for (size_t c = 0; c < nch; c++)
-                row[c] = (double)p0[c] - (double)ref[c];
-            break;
-        case MW_PREFILTER_VELOCITY:
-            for (size_t c = 0; c < nch; c++)
-                row[c] = (double)p0[c] - (double)p1[c];
-            break;
-        case MW_PREFILTER_ACCELERATION:
-            for (size_t c = 0; c < nch; c++)
-                row[c] = (double)p0[c] - 2.0 * (double)p1[c] + (double)p2[c];
-            break;
-        }
+        size_t c = 0;
+        for (; c + RUN <= nch; c += RUN)
+            pf_run(pf, p0 + c, p1 + c, p2 + c, ref + c, row + c, RUN);
+        if (c < nch)
+            pf_run(pf, p0 + c, p1 + c, p2 + c, ref + c, row + c, nch - c);
     }
     for (size_t k = n; k < m; k++) {
         double *row = x + k * xstride;
