@@ -100,13 +100,14 @@ double mw_keep_threshold(const float *v, size_t n, double keep);
 /* |quantised value| <= this (MW_COEF_MAX of coefcode.c below). */
 #define MW_QUANT_MAX 268435455.0
 /* c / step rounded half away from zero, clamped to +-MW_QUANT_MAX. Written
- * without branches (truncation is symmetric: the sign can go on last), so
- * that loops of it vectorise. */
+ * without branches, so that loops of it vectorise: truncation is symmetric
+ * (the sign can go on last), and clamping |q| + 1/2 to MW_QUANT_MAX + 1/2
+ * truncates to the same as clamping |q| first (rounding is monotone). */
 static inline int32_t mw_quantize(double c, double step)
 {
-    double q = c / step, a = fabs(q);
-    a = a < MW_QUANT_MAX ? a : MW_QUANT_MAX;
-    return (int32_t)copysign(a + 0.5, q);
+    double q = c / step, h = fabs(q) + 0.5;
+    h = h > MW_QUANT_MAX + 0.5 ? MW_QUANT_MAX + 0.5 : h;
+    return (int32_t)copysign(h, q);
 }
 
 /* Per-node quantiser step of the default profile: base / norm, so that every

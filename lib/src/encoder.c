@@ -253,6 +253,10 @@ static int32_t quantize_value(const mw_encoder *e, double c, double step, double
     return mw_quantize(c, step);
 }
 
+/* Values estimate_sse quantises at a time: a constant trip count lets the
+ * compiler vectorise it. */
+#define SSE_RUN 32
+
 /* Estimated squared position error summed over the sampled coefficients
  * (ns of every node, node after node), weighted by each node's energy in
  * position space; cross terms between nodes are ignored (they average out
@@ -265,7 +269,17 @@ static double estimate_sse(const mw_encoder *e, const float *sample, size_t ns, 
     for (uint32_t i = 0; i < L->count; i++) {
         double step = node_step(e, base, i), w2 = L->norm[i] * L->norm[i], s = 0;
         const float *row = sample + (size_t)i * ns;
-        for (size_t c = 0; c < ns; c++) {
+        size_t c = 0;
+        for (; c + SSE_RUN <= ns; c += SSE_RUN) {
+            double e2[SSE_RUN];
+            for (int k = 0; k < SSE_RUN; k++) {
+                double v = row[c + k], err = v - quantize_value(e, v, step, threshold) * step;
+                e2[k] = err * err;
+            }
+            for (int k = 0; k < SSE_RUN; k++) /* in order: the sum of one at a time */
+                s += e2[k];
+        }
+        for (; c < ns; c++) {
             double v = row[c], err = v - quantize_value(e, v, step, threshold) * step;
             s += err * err;
         }
@@ -274,10 +288,16 @@ static double estimate_sse(const mw_encoder *e, const float *sample, size_t ns, 
     return sse;
 }
 
+/* Sampled channels exact_rmse synthesises together: the frame sums run
+ * across them with a constant trip count, so they vectorise. */
+#define EXACT_BLOCK 8
+
 /* The exact RMS vertex error that quantising with base would give, on a
  * sample of the channels: each channel's error signal is synthesised frame
  * by frame from its coefficients' rounding errors, through the inverse
- * pre-filter, as the decoder would. */
+ * pre-filter, as the decoder would. Channels go EXACT_BLOCK at a time, and
+ * the squares are summed channel by channel, frame by frame, as if one at
+ * a time. */
 static double exact_rmse(const mw_encoder *e, double base, double threshold)
 {
     const mw_layout *L = &e->layout;
@@ -287,31 +307,54 @@ static double exact_rmse(const mw_encoder *e, double base, double threshold)
     size_t stride = e->nch > want_channels ? (e->nch + want_channels - 1) / want_channels : 1;
     if (stride > 1 && stride % 3 == 0)
         stride++;
-    double *err = malloc((L->count ? L->count : 1) * sizeof(*err));
-    if (!err)
+    size_t sampled = (e->nch + stride - 1) / stride, n = L->n;
+    double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
+    double *sq = malloc(n * EXACT_BLOCK * sizeof(*sq));
+    if (!err || !sq) {
+        free(err);
+        free(sq);
         return INFINITY;
+    }
     double sse = 0;
-    size_t sampled = 0;
-    for (size_t c = 0; c < e->nch; c += stride, sampled++) {
+    for (size_t s0 = 0; s0 < sampled; s0 += EXACT_BLOCK) {
+        size_t nb = sampled - s0 < EXACT_BLOCK ? sampled - s0 : EXACT_BLOCK;
         for (uint32_t i = 0; i < L->count; i++) {
-            double v = e->buf[(size_t)i * e->nch + c], step = node_step(e, base, i);
-            err[i] = v - quantize_value(e, v, step, threshold) * step;
+            const float *row = e->buf + (size_t)i * e->nch + s0 * stride;
+            double step = node_step(e, base, i), *er = err + (size_t)i * EXACT_BLOCK;
+            for (size_t b = 0; b < nb; b++) {
+                double v = row[b * stride];
+                er[b] = v - quantize_value(e, v, step, threshold) * step;
+            }
+            for (size_t b = nb; b < EXACT_BLOCK; b++)
+                er[b] = 0;
         }
-        double p = 0, vel = 0;
-        for (uint32_t t = 0; t < L->n; t++) {
-            double x = 0;
-            for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++)
-                x += L->terms[k].weight * err[L->terms[k].node];
+        double p[EXACT_BLOCK] = {0}, vel[EXACT_BLOCK] = {0};
+        for (uint32_t t = 0; t < n; t++) {
+            double x[EXACT_BLOCK] = {0};
+            for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++) {
+                const double *er = err + (size_t)L->terms[k].node * EXACT_BLOCK;
+                double w = L->terms[k].weight;
+                for (int b = 0; b < EXACT_BLOCK; b++)
+                    x[b] += w * er[b];
+            }
             if (e->s.prefilter == MW_PREFILTER_POSITION)
-                p = x;
+                for (int b = 0; b < EXACT_BLOCK; b++)
+                    p[b] = x[b];
             else if (e->s.prefilter == MW_PREFILTER_VELOCITY)
-                p += x;
+                for (int b = 0; b < EXACT_BLOCK; b++)
+                    p[b] += x[b];
             else
-                p += (vel += x);
-            sse += p * p;
+                for (int b = 0; b < EXACT_BLOCK; b++)
+                    p[b] += (vel[b] += x[b]);
+            for (int b = 0; b < EXACT_BLOCK; b++)
+                sq[(size_t)b * n + t] = p[b] * p[b];
         }
+        for (size_t b = 0; b < nb; b++)
+            for (uint32_t t = 0; t < n; t++)
+                sse += sq[b * n + t];
     }
     free(err);
+    free(sq);
     /* Scale the sample to all 3V channels, then per vertex and frame. */
     double total = sse * (double)e->nch / (double)sampled;
     return sqrt(total / ((double)e->topo.nv * L->n));
