@@ -377,16 +377,6 @@ static void models_init(coef_models *m)
         mw_bitmodel_init(&m->sign[i]);
 }
 
-static inline int bit_length(uint32_t v)
-{
-    int k = 0;
-    while (v) {
-        v >>= 1;
-        k++;
-    }
-    return k;
-}
-
 /* The spatial predictions of vertex r's three values from the node's
  * values q (earlier vertices only). */
 static inline void spatial3(const stencils *st, const int32_t *q, uint32_t r, int64_t out[3])
@@ -424,15 +414,20 @@ static inline void nbr_activity(const stencils *st, const uint32_t *act, uint32_
 /* Context of value (r, axis): the bit length, capped, of an estimate of
  * |e|: the neighbour activity, plus |e| of the same vertex's previous axis,
  * plus |e| of the same value in the level's previous node (pact, or NULL). */
+#if MAG_CTX != 12
+#error "context() caps the bit length at 11"
+#endif
 static inline int context(uint32_t nbr, const uint32_t *act, const uint32_t *pact, size_t i, int axis)
 {
+    /* Bit lengths of 0..31; est >= 2^10 has 11 or more bits. */
+    static const uint8_t len32[32] = {0, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4,
+                                      5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5};
     uint32_t est = nbr;
     if (axis)
         est += act[i - 1];
     if (pact)
         est += pact[i];
-    int k = bit_length(est);
-    return k < MAG_CTX ? k : MAG_CTX - 1;
+    return est >= 1024 ? MAG_CTX - 1 : est >= 32 ? 5 + len32[est >> 5] : len32[est];
 }
 
 #define ACT_MAX 65536u

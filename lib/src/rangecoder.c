@@ -43,8 +43,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define RC_TOP (1u << 24)
-#define PROB_BITS 16
+#define RC_TOP MW_RC_TOP
+#define PROB_BITS MW_RC_PROB_BITS
 #define FAST_SHIFT 7
 #define SLOW_SHIFT 9
 
@@ -59,7 +59,7 @@
 #define R64(x) R32(x), R32(x)
 #define R128(x) R64(x), R64(x)
 #define RATE(l) (((l) < FAST_SHIFT ? (l) : FAST_SHIFT) | ((l) < SLOW_SHIFT ? (l) : SLOW_SHIFT) << 4)
-static const uint8_t rate_shift[256] = {
+const uint8_t mw_rc_rate_shift[256] = {
     R2(RATE(1)), R4(RATE(2)), R8(RATE(3)), R16(RATE(4)), R32(RATE(5)), R64(RATE(6)),
     R128(RATE(7)), RATE(8), RATE(15),
 };
@@ -87,32 +87,8 @@ void mw_bitmodel_init(mw_bitmodel *m)
     m->count = 0;
 }
 
-/* P(0) in [1, 65535] out of 65536, whatever the model holds. */
-static inline uint32_t model_p0(const mw_bitmodel *m)
-{
-    return (((uint32_t)m->fast + m->slow) >> 1) | 1;
-}
-
-/* Both estimates move toward the bit seen by a fraction of the distance,
- * rounded toward the old value: they stay in [1, 65535] (slow in
- * [1, 2^24 - 1] with its fraction) once there, and even a zeroed model
- * cannot overflow. mask is all ones for a 1 and zero for a 0: the bit is as
- * unpredictable as the data, so nothing here branches on it. */
-static inline void model_update(mw_bitmodel *m, uint32_t mask)
-{
-    unsigned c = m->count;
-    unsigned sf = rate_shift[c] & 15, ss = rate_shift[c] >> 4;
-    uint32_t f = m->fast;
-    uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
-    uint32_t f0 = f + (((1u << PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
-    uint32_t s0 = s + (((1u << (PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
-    f = f0 ^ ((f0 ^ f1) & mask);
-    s = s0 ^ ((s0 ^ s1) & mask);
-    m->fast = (uint16_t)f;
-    m->slow = (uint16_t)(s >> 8);
-    m->slow_frac = (uint8_t)s;
-    m->count = (uint8_t)(c + (c < 255));
-}
+#define model_p0 mw_rc_model_p0
+#define model_update mw_rc_model_update
 
 void mw_uintmodel_init(mw_uintmodel *m)
 {
@@ -182,7 +158,7 @@ static inline void enc_put(mw_rc_enc *e, uint8_t b)
         enc_grow_put(e, b);
 }
 
-static void enc_shift_low(mw_rc_enc *e)
+void mw_rc_enc_shift_low(mw_rc_enc *e)
 {
     if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
         uint8_t carry = (uint8_t)(e->low >> 32);
@@ -200,23 +176,7 @@ static void enc_shift_low(mw_rc_enc *e)
     e->low = (e->low & 0x00FFFFFFu) << 8;
 }
 
-static inline void enc_normalize(mw_rc_enc *e)
-{
-    while (e->range < RC_TOP) {
-        e->range <<= 8;
-        enc_shift_low(e);
-    }
-}
-
-void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
-{
-    uint32_t bound = (e->range >> PROB_BITS) * model_p0(m);
-    uint32_t mask = 0u - (uint32_t)(bit != 0);
-    e->low += bound & mask;
-    e->range = bound ^ ((bound ^ (e->range - bound)) & mask);
-    model_update(m, mask);
-    enc_normalize(e);
-}
+#define enc_normalize mw_rc_enc_normalize
 
 /* Up to 16 equiprobable bits: range >= 2^24, so range >> 16 >= 256 is left. */
 static void enc_bypass16(mw_rc_enc *e, uint32_t value, int nbits)
@@ -265,7 +225,7 @@ void mw_rc_encode_uint(mw_rc_enc *e, mw_uintmodel *m, uint32_t value)
 int mw_rc_enc_finish(mw_rc_enc *e)
 {
     for (int i = 0; i < 5; i++)
-        enc_shift_low(e);
+        mw_rc_enc_shift_low(e);
     return e->error ? -1 : 0;
 }
 

@@ -48,7 +48,7 @@ typedef struct mw_rc_enc {
 } mw_rc_enc;
 
 void mw_rc_enc_init(mw_rc_enc *e);
-void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit);
+static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit);
 void mw_rc_encode_bypass(mw_rc_enc *e, uint32_t value, int nbits); /* nbits <= 16 */
 void mw_rc_encode_uint(mw_rc_enc *e, mw_uintmodel *m, uint32_t value);
 /* Flushes; returns 0, or -1 if an allocation failed. The bytes are e->buf[0..size). */
@@ -68,5 +68,59 @@ uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
 
 /* Estimated cost in 1/256 bit of coding bit with model m (for encoder decisions). */
 uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
+
+/* ---- the per-decision steps, inline: the coders spend most of their time
+ * here (rangecoder.c describes them) ---- */
+
+#define MW_RC_TOP (1u << 24)
+#define MW_RC_PROB_BITS 16
+
+extern const uint8_t mw_rc_rate_shift[256];
+void mw_rc_enc_shift_low(mw_rc_enc *e);
+
+/* P(0) in [1, 65535] out of 65536, whatever the model holds. */
+static inline uint32_t mw_rc_model_p0(const mw_bitmodel *m)
+{
+    return (((uint32_t)m->fast + m->slow) >> 1) | 1;
+}
+
+/* Both estimates move toward the bit seen by a fraction of the distance,
+ * rounded toward the old value: they stay in [1, 65535] (slow in
+ * [1, 2^24 - 1] with its fraction) once there, and even a zeroed model
+ * cannot overflow. mask is all ones for a 1 and zero for a 0: the bit is as
+ * unpredictable as the data, so nothing here branches on it. */
+static inline void mw_rc_model_update(mw_bitmodel *m, uint32_t mask)
+{
+    unsigned c = m->count;
+    unsigned sf = mw_rc_rate_shift[c] & 15, ss = mw_rc_rate_shift[c] >> 4;
+    uint32_t f = m->fast;
+    uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
+    uint32_t f0 = f + (((1u << MW_RC_PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
+    uint32_t s0 = s + (((1u << (MW_RC_PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
+    f = f0 ^ ((f0 ^ f1) & mask);
+    s = s0 ^ ((s0 ^ s1) & mask);
+    m->fast = (uint16_t)f;
+    m->slow = (uint16_t)(s >> 8);
+    m->slow_frac = (uint8_t)s;
+    m->count = (uint8_t)(c + (c < 255));
+}
+
+static inline void mw_rc_enc_normalize(mw_rc_enc *e)
+{
+    while (e->range < MW_RC_TOP) {
+        e->range <<= 8;
+        mw_rc_enc_shift_low(e);
+    }
+}
+
+static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
+{
+    uint32_t bound = (e->range >> MW_RC_PROB_BITS) * mw_rc_model_p0(m);
+    uint32_t mask = 0u - (uint32_t)(bit != 0);
+    e->low += bound & mask;
+    e->range = bound ^ ((bound ^ (e->range - bound)) & mask);
+    mw_rc_model_update(m, mask);
+    mw_rc_enc_normalize(e);
+}
 
 #endif
