@@ -5,8 +5,9 @@
  * vertex traversal order of topology.c. A segment is then pre-filtered
  * against its key, transformed along time, quantised and cut into packets
  * of a few nodes each. The buffer is reused in place for the coefficients
- * (one row per node, in transmission order), so encoder memory is about
- * V x segment length, never more than the raw input.
+ * (one row per node, in transmission order), then for their quantised
+ * values, which the packets are coded from directly, so encoder memory is
+ * about V x segment length, never more than the raw input.
  */
 #include <math.h>
 #include <stdlib.h>
