@@ -167,9 +167,11 @@ void mw_coeftables_free(mw_coeftables **tab); /* takes NULL; clears *tab */
 /* Quantised coefficients of one packet: count nodes, each of 3 * nvr values
  * (vertex positions r0 .. r0 + nvr in traversal order, x y z interleaved),
  * with each node's level (0 for c^0, j + 1 for d^j). Node k's values are at
- * q + k * stride (stride 0: 3 * nvr, one after the other). nonzero, if not
- * NULL, says per node whether any of its values is nonzero, so that the
- * writer need not scan them. */
+ * q + k * stride (stride 0: 3 * nvr, one after the other), or, when values
+ * is set, what values(ctx, k, tmp) returns: tmp (room for 3 * nvr, filled
+ * by it) or values it keeps; the writer asks for a node more than once.
+ * nonzero, if not NULL, says per node whether any of its values is
+ * nonzero, so that the writer need not scan them. */
 typedef struct mw_coefblock {
     const int32_t *q;      /* each |q| <= MW_COEF_MAX */
     const uint8_t *level;  /* count */
@@ -177,6 +179,8 @@ typedef struct mw_coefblock {
     uint32_t r0, nvr;
     size_t stride;
     const uint8_t *nonzero;
+    const int32_t *(*values)(void *ctx, uint32_t k, int32_t *tmp);
+    void *ctx;
 } mw_coefblock;
 
 int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,

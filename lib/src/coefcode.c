@@ -66,6 +66,7 @@ struct mw_coeftables {
      * (only the level's previous node is looked back at) plus a spare. */
     int64_t *res[MAX_LEVELS + 1];
     uint32_t *act[MAX_LEVELS + 1];
+    int32_t *qtmp;        /* a node's values, for a block that makes them */
     size_t work_cap;      /* values each of them holds */
 };
 
@@ -289,6 +290,12 @@ static int work_reserve(mw_coeftables *tab, size_t per)
 {
     if (per <= tab->work_cap)
         return MW_OK;
+    free(tab->qtmp);
+    tab->qtmp = malloc(per * sizeof(*tab->qtmp));
+    if (!tab->qtmp) {
+        tab->work_cap = 0;
+        return MW_ENOMEM;
+    }
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
@@ -305,6 +312,8 @@ static int work_reserve(mw_coeftables *tab, size_t per)
 
 static void work_release(mw_coeftables *tab)
 {
+    free(tab->qtmp);
+    tab->qtmp = NULL;
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
@@ -437,6 +446,12 @@ static int level_of(const mw_coefblock *b, uint32_t k)
     return b->level[k] < MAX_LEVELS ? b->level[k] : MAX_LEVELS - 1;
 }
 
+/* Node k's values (tmp: room for one node, if the block makes them). */
+static const int32_t *node_values(const mw_coefblock *b, uint32_t k, size_t stride, int32_t *tmp)
+{
+    return b->values ? b->values(b->ctx, k, tmp) : b->q + k * stride;
+}
+
 static int node_any(const int32_t *q, size_t per)
 {
     for (size_t i = 0; i < per; i++)
@@ -471,7 +486,8 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     for (int l = 0; l < MAX_LEVELS; l++)
         last[l] = UINT32_MAX;
     for (uint32_t k = 0; k < b->count; k++) {
-        any[k] = b->nonzero ? b->nonzero[k] != 0 : (uint8_t)node_any(b->q + k * stride, per);
+        any[k] = b->nonzero ? b->nonzero[k] != 0
+                            : (uint8_t)node_any(node_values(b, k, stride, tab->qtmp), per);
         last[level_of(b, k)] = k;
     }
     /* First pass: each level's temporal weight, by least squares over the
@@ -486,7 +502,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
         int l = level_of(b, k), prev, had;
         int slot = track_begin(&tr, l, any[k], &prev, &had);
         if (slot >= 0 && (k != last[l] || prev >= 0))
-            spatial_residuals(st, b->q + k * stride, b->nvr, tab->res[slot]);
+            spatial_residuals(st, node_values(b, k, stride, tab->qtmp), b->nvr, tab->res[slot]);
         /* A zero node after a nonzero one still counts its pair (the fit
          * is pulled toward 0, as it should be). */
         if (prev >= 0) {
@@ -524,7 +540,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
         }
         int64_t *res = tab->res[slot];
         uint32_t *act = tab->act[slot];
-        spatial_residuals(st, b->q + k * stride, b->nvr, res);
+        spatial_residuals(st, node_values(b, k, stride, tab->qtmp), b->nvr, res);
         const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
         const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr; r++) {
@@ -644,33 +660,44 @@ static int huff_write(mw_bytes *w, const mw_coefblock *b)
 {
     size_t per = (size_t)b->nvr * 3, stride = b->stride ? b->stride : per;
     uint32_t freq[HUFF_SYMBOLS] = {0}, z;
-    for (uint32_t k = 0; k < b->count; k++)
+    int32_t *tmp = b->values ? malloc((per ? per : 1) * sizeof(*tmp)) : NULL;
+    if (b->values && !tmp)
+        return MW_ENOMEM;
+    for (uint32_t k = 0; k < b->count; k++) {
+        const int32_t *q = node_values(b, k, stride, tmp);
         for (size_t i = 0; i < per; i++)
-            freq[huff_symbol(b->q[k * stride + i], &z)]++;
+            freq[huff_symbol(q[i], &z)]++;
+    }
     uint8_t len[HUFF_SYMBOLS];
     mw_huff_encoder *enc = malloc(sizeof(*enc));
-    if (!enc)
+    if (!enc) {
+        free(tmp);
         return MW_ENOMEM;
+    }
     if (mw_huff_lengths(freq, HUFF_SYMBOLS, MW_HUFF_MAX_LEN, len) < 0 ||
         mw_huff_encoder_init(enc, len, HUFF_SYMBOLS) < 0) {
         free(enc);
+        free(tmp);
         return MW_EINVAL;
     }
     mw_bitwriter bw;
     mw_bitwriter_init(&bw);
     mw_huff_write_lengths(&bw, len, HUFF_SYMBOLS);
-    for (uint32_t k = 0; k < b->count; k++)
+    for (uint32_t k = 0; k < b->count; k++) {
+        const int32_t *q = node_values(b, k, stride, tmp);
         for (size_t i = 0; i < per; i++) {
-            uint32_t s = huff_symbol(b->q[k * stride + i], &z);
+            uint32_t s = huff_symbol(q[i], &z);
             mw_huff_put(&bw, enc, (int)s);
             if (s == HUFF_ESCAPE)
                 mw_bitwriter_put(&bw, z, 32);
         }
+    }
     mw_bitwriter_flush(&bw);
     mw_bytes_put(w, bw.out.buf, bw.out.size);
     int err = bw.out.error || w->error ? MW_ENOMEM : MW_OK;
     mw_bitwriter_free(&bw);
     free(enc);
+    free(tmp);
     return err;
 }
 

@@ -538,7 +538,7 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
     uint8_t *nonzero = level + p->node_count;
     for (uint32_t k = 0; k < p->node_count; k++)
         level[k] = (uint8_t)L->nodes[p->node_first + k].level;
-    mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count, 0, NULL};
+    mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count, 0, NULL, NULL, NULL};
     int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk, d->qbuf,
                            nonzero);
     for (uint32_t k = 0; k < p->node_count && err == MW_OK; k++) {

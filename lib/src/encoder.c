@@ -391,29 +391,42 @@ static void emit_key(mw_encoder *e, const float *frame0, double step)
     enqueue(e, &b, &meta);
 }
 
+/* A packet's nodes quantised on demand, one at a time (the rate search
+ * codes with many quantisers before it picks one). */
+typedef struct quantize_ctx {
+    const mw_encoder *e;
+    uint32_t i0, r0, nvr;
+    double base, threshold;
+} quantize_ctx;
+
+static const int32_t *quantize_node(void *ctx, uint32_t k, int32_t *q)
+{
+    const quantize_ctx *x = ctx;
+    const mw_encoder *e = x->e;
+    double step = node_step(e, x->base, x->i0 + k);
+    const float *row = e->buf + (size_t)(x->i0 + k) * e->nch + (size_t)x->r0 * 3;
+    for (size_t c = 0; c < (size_t)x->nvr * 3; c++)
+        q[c] = quantize_value(e, row[c], step, x->threshold);
+    return q;
+}
+
 /* Codes nodes [i0, i1) over vertex positions [r0, r0 + nvr) into b (head +
- * body): from the rows quantised in place, else quantised into qbuf (room
- * for their (i1 - i0) * 3 * nvr values). */
+ * body): from the rows quantised in place, else quantising them as the
+ * coder asks for them. */
 static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uint32_t r0,
-                       uint32_t nvr, double base, double threshold, int32_t *qbuf)
+                       uint32_t nvr, double base, double threshold)
 {
     const mw_layout *L = &e->layout;
-    size_t per = (size_t)nvr * 3;
     uint32_t first = UINT32_MAX, last = 0;
-    mw_coefblock blk = {qbuf, e->level + i0, i1 - i0, r0, nvr, 0, NULL};
+    quantize_ctx qx = {e, i0, r0, nvr, base, threshold};
+    mw_coefblock blk = {NULL, e->level + i0, i1 - i0, r0, nvr, 0, NULL, quantize_node, &qx};
     if (e->quantised) {
         blk.q = (const int32_t *)e->buf + (size_t)i0 * e->nch + (size_t)r0 * 3;
         blk.stride = e->nch;
         blk.nonzero = nvr == e->topo.nv ? e->nonzero + i0 : NULL;
+        blk.values = NULL;
     }
     for (uint32_t i = i0; i < i1; i++) {
-        if (!e->quantised) {
-            double step = node_step(e, base, i);
-            const float *row = e->buf + (size_t)i * e->nch + (size_t)r0 * 3;
-            int32_t *q = qbuf + (size_t)(i - i0) * per;
-            for (size_t c = 0; c < per; c++)
-                q[c] = quantize_value(e, row[c], step, threshold);
-        }
         if (L->nodes[i].s < first) first = L->nodes[i].s;
         if (L->nodes[i].e > last) last = L->nodes[i].e;
     }
@@ -452,16 +465,6 @@ static void quantize_segment(mw_encoder *e, double base, double threshold)
     e->quantised = 1;
 }
 
-static int grow_qbuf(int32_t **qbuf, size_t *cap, size_t need)
-{
-    if (need <= *cap)
-        return 0;
-    free(*qbuf);
-    *qbuf = malloc(need * sizeof(**qbuf));
-    *cap = *qbuf ? need : 0;
-    return *qbuf ? 0 : -1;
-}
-
 /* Cuts the segment's nodes into packets near the target size and queues
  * them; with only_size, just returns the bytes it would take. Runs of
  * nodes are grouped by the sizes the nodes take alone (an overestimate:
@@ -472,17 +475,15 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
     const mw_layout *L = &e->layout;
     size_t target = e->s.packet_bytes;
     uint32_t nv = e->topo.nv;
-    int32_t *qbuf = NULL;
-    size_t qcap = 0;
     mw_bytes b;
     mw_bytes_init(&b);
     int64_t total = 0;
     size_t *alone = malloc((L->count ? L->count : 1) * sizeof(*alone));
     uint8_t *sent = calloc(L->count ? L->count : 1, 1);
-    if (!alone || !sent || (!e->quantised && grow_qbuf(&qbuf, &qcap, e->nch) < 0))
+    if (!alone || !sent)
         total = -1;
     for (uint32_t i = 0; i < L->count && total >= 0; i++) {
-        if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold, qbuf) < 0)
+        if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold) < 0)
             total = -1;
         alone[i] = b.size;
     }
@@ -506,10 +507,6 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
             while (j < L->count && alone[j] <= 2 * target && est + alone[j] <= target)
                 est += alone[j++];
         }
-        if (!e->quantised && grow_qbuf(&qbuf, &qcap, (size_t)(j - i) * e->nch) < 0) {
-            total = -1;
-            break;
-        }
         uint32_t first = UINT32_MAX, last = 0;
         for (uint32_t k = i; k < j; k++) {
             if (L->nodes[k].s < first) first = L->nodes[k].s;
@@ -518,7 +515,7 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
         for (uint32_t c = 0; c < nchunks && total >= 0; c++) {
             uint32_t r0 = (uint32_t)((uint64_t)nv * c / nchunks);
             uint32_t r1 = (uint32_t)((uint64_t)nv * (c + 1) / nchunks);
-            if (code_packet(e, &b, i, j, r0, r1 - r0, base, threshold, qbuf) < 0) {
+            if (code_packet(e, &b, i, j, r0, r1 - r0, base, threshold) < 0) {
                 total = -1;
                 break;
             }
@@ -544,7 +541,6 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
         i = j;
     }
     mw_bytes_free(&b);
-    free(qbuf);
     free(alone);
     free(sent);
     return total;
