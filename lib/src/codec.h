@@ -6,6 +6,7 @@
 #ifndef MW_CODEC_H
 #define MW_CODEC_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -98,12 +99,15 @@ void mw_prefilter_forward(mw_prefilter pf, const float *frames, size_t fstride,
 double mw_keep_threshold(const float *v, size_t n, double keep);
 /* |quantised value| <= this (MW_COEF_MAX of coefcode.c below). */
 #define MW_QUANT_MAX 268435455.0
+/* c / step rounded half away from zero, clamped to +-MW_QUANT_MAX. Written
+ * without branches, so that loops of it vectorise: truncation is symmetric
+ * (the sign can go on last), and clamping |q| + 1/2 to MW_QUANT_MAX + 1/2
+ * truncates to the same as clamping |q| first (rounding is monotone). */
 static inline int32_t mw_quantize(double c, double step)
 {
-    double q = c / step;
-    if (q > MW_QUANT_MAX) q = MW_QUANT_MAX;
-    if (q < -MW_QUANT_MAX) q = -MW_QUANT_MAX;
-    return (int32_t)(q < 0 ? -(int64_t)(-q + 0.5) : (int64_t)(q + 0.5));
+    double q = c / step, h = fabs(q) + 0.5;
+    h = h > MW_QUANT_MAX + 0.5 ? MW_QUANT_MAX + 0.5 : h;
+    return (int32_t)copysign(h, q);
 }
 
 /* Per-node quantiser step of the default profile: base / norm, so that every
@@ -162,12 +166,21 @@ void mw_coeftables_free(mw_coeftables **tab); /* takes NULL; clears *tab */
 
 /* Quantised coefficients of one packet: count nodes, each of 3 * nvr values
  * (vertex positions r0 .. r0 + nvr in traversal order, x y z interleaved),
- * with each node's level (0 for c^0, j + 1 for d^j). */
+ * with each node's level (0 for c^0, j + 1 for d^j). Node k's values are at
+ * q + k * stride (stride 0: 3 * nvr, one after the other), or, when values
+ * is set, what values(ctx, k, tmp) returns: tmp (room for 3 * nvr, filled
+ * by it) or values it keeps; the writer asks for a node more than once.
+ * nonzero, if not NULL, says per node whether any of its values is
+ * nonzero, so that the writer need not scan them. */
 typedef struct mw_coefblock {
-    const int32_t *q;      /* count * 3 * nvr, each |q| <= MW_COEF_MAX */
+    const int32_t *q;      /* each |q| <= MW_COEF_MAX */
     const uint8_t *level;  /* count */
     uint32_t count;
     uint32_t r0, nvr;
+    size_t stride;
+    const uint8_t *nonzero;
+    const int32_t *(*values)(void *ctx, uint32_t k, int32_t *tmp);
+    void *ctx;
 } mw_coefblock;
 
 int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,

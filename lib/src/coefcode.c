@@ -23,7 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bigalloc.h"
+#include "bigbuf.h"
 #include "codec.h"
 #include "huffman.h"
 #include "rangecoder.h"
@@ -68,6 +68,7 @@ struct mw_coeftables {
     int64_t *res[MAX_LEVELS + 1];
     uint32_t *act[MAX_LEVELS + 1];
     int32_t *q;           /* the values of the node being decoded */
+    int32_t *qtmp;        /* a node's values, for a block that makes them */
     size_t work_cap;      /* values each of them holds */
 };
 
@@ -292,15 +293,18 @@ static int work_reserve(mw_coeftables *tab, size_t per)
     if (per <= tab->work_cap)
         return MW_OK;
     free(tab->q);
-    if (!(tab->q = mw_big_alloc(per * sizeof(*tab->q)))) {
+    free(tab->qtmp);
+    tab->q = mw_bigbuf_alloc(per * sizeof(*tab->q));
+    tab->qtmp = mw_bigbuf_alloc(per * sizeof(*tab->qtmp));
+    if (!tab->q || !tab->qtmp) {
         tab->work_cap = 0;
         return MW_ENOMEM;
     }
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
-        tab->res[l] = mw_big_alloc(per * sizeof(*tab->res[l]));
-        tab->act[l] = mw_big_alloc(per * sizeof(*tab->act[l]));
+        tab->res[l] = mw_bigbuf_alloc(per * sizeof(*tab->res[l]));
+        tab->act[l] = mw_bigbuf_alloc(per * sizeof(*tab->act[l]));
         if (!tab->res[l] || !tab->act[l]) {
             tab->work_cap = 0;
             return MW_ENOMEM;
@@ -313,7 +317,8 @@ static int work_reserve(mw_coeftables *tab, size_t per)
 static void work_release(mw_coeftables *tab)
 {
     free(tab->q);
-    tab->q = NULL;
+    free(tab->qtmp);
+    tab->q = tab->qtmp = NULL;
     for (int l = 0; l <= MAX_LEVELS; l++) {
         free(tab->res[l]);
         free(tab->act[l]);
@@ -386,22 +391,6 @@ static void models_init(coef_models *m)
         mw_bitmodel_init(&m->sign[i]);
 }
 
-/* Bits needed for v (0 for 0): once per coded value, so a single
- * instruction where the compiler has one. */
-static inline int bit_length(uint32_t v)
-{
-#if defined(__GNUC__)
-    return v ? 32 - __builtin_clz(v) : 0;
-#else
-    int k = 0;
-    while (v) {
-        v >>= 1;
-        k++;
-    }
-    return k;
-#endif
-}
-
 /* The spatial predictions of vertex r's three values from the node's
  * values q (earlier vertices only). */
 static inline void spatial3(const stencils *st, const int32_t *q, uint32_t r, int64_t out[3])
@@ -439,15 +428,20 @@ static inline void nbr_activity(const stencils *st, const uint32_t *act, uint32_
 /* Context of value (r, axis): the bit length, capped, of an estimate of
  * |e|: the neighbour activity, plus |e| of the same vertex's previous axis,
  * plus |e| of the same value in the level's previous node (pact, or NULL). */
+#if MAG_CTX != 12
+#error "context() caps the bit length at 11"
+#endif
 static inline int context(uint32_t nbr, const uint32_t *act, const uint32_t *pact, size_t i, int axis)
 {
+    /* Bit lengths of 0..31; est >= 2^10 has 11 or more bits. */
+    static const uint8_t len32[32] = {0, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4,
+                                      5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5};
     uint32_t est = nbr;
     if (axis)
         est += act[i - 1];
     if (pact)
         est += pact[i];
-    int k = bit_length(est);
-    return k < MAG_CTX ? k : MAG_CTX - 1;
+    return est >= 1024 ? MAG_CTX - 1 : est >= 32 ? 5 + len32[est >> 5] : len32[est];
 }
 
 #define ACT_MAX 65536u
@@ -455,6 +449,12 @@ static inline int context(uint32_t nbr, const uint32_t *act, const uint32_t *pac
 static int level_of(const mw_coefblock *b, uint32_t k)
 {
     return b->level[k] < MAX_LEVELS ? b->level[k] : MAX_LEVELS - 1;
+}
+
+/* Node k's values (tmp: room for one node, if the block makes them). */
+static const int32_t *node_values(const mw_coefblock *b, uint32_t k, size_t stride, int32_t *tmp)
+{
+    return b->values ? b->values(b->ctx, k, tmp) : b->q + k * stride;
 }
 
 static int node_any(const int32_t *q, size_t per)
@@ -478,15 +478,23 @@ static void spatial_residuals(const stencils *st, const int32_t *q, uint32_t nvr
 
 static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const mw_coefblock *b)
 {
-    size_t per = (size_t)b->nvr * 3;
+    size_t per = (size_t)b->nvr * 3, stride = b->stride ? b->stride : per;
     const stencils *st = get_stencils(tab, t, b->r0, b->nvr);
     if (!st || work_reserve(tab, per) < 0)
         return MW_ENOMEM;
     uint8_t *any = malloc(b->count + 1);
     if (!any)
         return MW_ENOMEM;
-    for (uint32_t k = 0; k < b->count; k++)
-        any[k] = (uint8_t)node_any(b->q + k * per, per);
+    /* The last node of each level: its residuals are wanted in the first
+     * pass only to pair with a previous node (no later one looks back). */
+    uint32_t last[MAX_LEVELS];
+    for (int l = 0; l < MAX_LEVELS; l++)
+        last[l] = UINT32_MAX;
+    for (uint32_t k = 0; k < b->count; k++) {
+        any[k] = b->nonzero ? b->nonzero[k] != 0
+                            : (uint8_t)node_any(node_values(b, k, stride, tab->qtmp), per);
+        last[level_of(b, k)] = k;
+    }
     /* First pass: each level's temporal weight, by least squares over the
      * packet's pairs of consecutive nonzero nodes of that level. The
      * residuals are computed again while coding rather than kept for every
@@ -498,8 +506,8 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     for (uint32_t k = 0; k < b->count; k++) {
         int l = level_of(b, k), prev, had;
         int slot = track_begin(&tr, l, any[k], &prev, &had);
-        if (slot >= 0)
-            spatial_residuals(st, b->q + k * per, b->nvr, tab->res[slot]);
+        if (slot >= 0 && (k != last[l] || prev >= 0))
+            spatial_residuals(st, node_values(b, k, stride, tab->qtmp), b->nvr, tab->res[slot]);
         /* A zero node after a nonzero one still counts its pair (the fit
          * is pulled toward 0, as it should be). */
         if (prev >= 0) {
@@ -537,7 +545,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
         }
         int64_t *res = tab->res[slot];
         uint32_t *act = tab->act[slot];
-        spatial_residuals(st, b->q + k * per, b->nvr, res);
+        spatial_residuals(st, node_values(b, k, stride, tab->qtmp), b->nvr, res);
         const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
         const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr; r++) {
@@ -835,33 +843,46 @@ static uint32_t huff_symbol(int32_t v, uint32_t *escaped)
 
 static int huff_write(mw_bytes *w, const mw_coefblock *b)
 {
-    size_t total = (size_t)b->count * b->nvr * 3;
+    size_t per = (size_t)b->nvr * 3, stride = b->stride ? b->stride : per;
     uint32_t freq[HUFF_SYMBOLS] = {0}, z;
-    for (size_t i = 0; i < total; i++)
-        freq[huff_symbol(b->q[i], &z)]++;
+    int32_t *tmp = b->values ? malloc((per ? per : 1) * sizeof(*tmp)) : NULL;
+    if (b->values && !tmp)
+        return MW_ENOMEM;
+    for (uint32_t k = 0; k < b->count; k++) {
+        const int32_t *q = node_values(b, k, stride, tmp);
+        for (size_t i = 0; i < per; i++)
+            freq[huff_symbol(q[i], &z)]++;
+    }
     uint8_t len[HUFF_SYMBOLS];
     mw_huff_encoder *enc = malloc(sizeof(*enc));
-    if (!enc)
+    if (!enc) {
+        free(tmp);
         return MW_ENOMEM;
+    }
     if (mw_huff_lengths(freq, HUFF_SYMBOLS, MW_HUFF_MAX_LEN, len) < 0 ||
         mw_huff_encoder_init(enc, len, HUFF_SYMBOLS) < 0) {
         free(enc);
+        free(tmp);
         return MW_EINVAL;
     }
     mw_bitwriter bw;
     mw_bitwriter_init(&bw);
     mw_huff_write_lengths(&bw, len, HUFF_SYMBOLS);
-    for (size_t i = 0; i < total; i++) {
-        uint32_t s = huff_symbol(b->q[i], &z);
-        mw_huff_put(&bw, enc, (int)s);
-        if (s == HUFF_ESCAPE)
-            mw_bitwriter_put(&bw, z, 32);
+    for (uint32_t k = 0; k < b->count; k++) {
+        const int32_t *q = node_values(b, k, stride, tmp);
+        for (size_t i = 0; i < per; i++) {
+            uint32_t s = huff_symbol(q[i], &z);
+            mw_huff_put(&bw, enc, (int)s);
+            if (s == HUFF_ESCAPE)
+                mw_bitwriter_put(&bw, z, 32);
+        }
     }
     mw_bitwriter_flush(&bw);
     mw_bytes_put(w, bw.out.buf, bw.out.size);
     int err = bw.out.error || w->error ? MW_ENOMEM : MW_OK;
     mw_bitwriter_free(&bw);
     free(enc);
+    free(tmp);
     return err;
 }
 

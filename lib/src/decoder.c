@@ -24,7 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bigalloc.h"
+#include "bigbuf.h"
 #include "codec.h"
 
 /* Vertices per block of node values: 3 KiB of floats, small enough that an
@@ -136,7 +136,7 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
 /* Blocks are cut from slabs, which grow from SLAB_MIN to SLAB_MAX bytes and
  * are kept until the stream ends: a decoder reaches its peak early and
  * then recycles, and carving blocks from big slabs (on huge pages where the
- * system offers them, bigalloc.h) saves the page faults and the
+ * system offers them, bigbuf.h) saves the page faults and the
  * allocator's bookkeeping of one malloc per block. */
 #define SLAB_MIN ((size_t)64 << 10)
 #define SLAB_MAX MW_HUGE_PAGE
@@ -153,7 +153,7 @@ static float *block_get(mw_decoder *d)
     if (!d->slab || d->slab_used + bytes > d->slab_size) {
         size_t size = d->slab ? d->slab_size * 2 : SLAB_MIN;
         size = size > SLAB_MAX ? SLAB_MAX : size;
-        void *slab = mw_big_alloc(size);
+        void *slab = mw_bigbuf_alloc(size);
         if (!slab)
             return NULL;
         memcpy(slab, &d->slab, sizeof(void *)); /* slabs are chained through their heads */
@@ -305,11 +305,11 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
     d->nblocks = (h.nv + BLOCK_VERTS - 1) / BLOCK_VERTS;
     d->key0 = malloc(d->nch * sizeof(float));
     size_t frame_bytes = (size_t)d->nblocks * BLOCK_VALUES * sizeof(float);
-    d->frame = mw_big_alloc(frame_bytes);
+    d->frame = mw_bigbuf_alloc(frame_bytes);
     d->batch_frames = BATCH_BYTES / frame_bytes;
     d->batch_frames = d->batch_frames > BATCH_FRAMES ? BATCH_FRAMES
                     : d->batch_frames < 1 ? 1 : d->batch_frames;
-    d->batch = mw_big_alloc(frame_bytes * d->batch_frames);
+    d->batch = mw_bigbuf_alloc(frame_bytes * d->batch_frames);
     d->last = malloc(d->nch * sizeof(float));
     if (!d->header_bytes || !d->tris || !d->key0 || !d->frame || !d->batch || !d->last) {
         drop_header(d);
@@ -606,7 +606,7 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
         return MW_ENOMEM;
     for (uint32_t k = 0; k < p->node_count; k++)
         level[k] = (uint8_t)L->nodes[p->node_first + k].level;
-    mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count};
+    mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count, 0, NULL, NULL, NULL};
     node_sink ns = {d, g, p};
     int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk,
                            store_node, &ns);

@@ -5,13 +5,15 @@
  * vertex traversal order of topology.c. A segment is then pre-filtered
  * against its key, transformed along time, quantised and cut into packets
  * of a few nodes each. The buffer is reused in place for the coefficients
- * (one row per node, in transmission order), so encoder memory is about
- * V x segment length, never more than the raw input.
+ * (one row per node, in transmission order), then for their quantised
+ * values, which the packets are coded from directly, so encoder memory is
+ * about V x segment length, never more than the raw input.
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "bigbuf.h"
 #include "codec.h"
 
 /* Channels transformed together: enough for the inner loops to vectorise,
@@ -45,8 +47,10 @@ struct mw_encoder {
     size_t nch;            /* 3 * V */
     uint32_t seg_len;      /* frames per segment */
 
-    float *buf;            /* frames, then coefficient rows, of the current segment */
+    float *buf;            /* frames, then coefficient rows, of the current segment,
+                              then the rows quantised in place (int32_t) */
     size_t buf_rows;
+    int quantised;         /* buf holds quantised rows */
     uint32_t nbuf;         /* frames buffered */
     float *key;            /* the current segment's key, as the decoder has it */
     float *scratch_frame;
@@ -56,8 +60,9 @@ struct mw_encoder {
     float bmin[3], bmax[3];
 
     mw_coefquant *cq;      /* the predictive quantiser (default profile) */
-    int quantised;         /* the rows hold their int32 quantised values */
     mw_layout layout;      /* cached for the last segment length */
+    uint8_t *level;        /* per node of the layout, its level */
+    uint8_t *nonzero;      /* per node, whether its quantised row is nonzero */
     mw_bspline *bspline;   /* cached for its level */
 
     queued *q;
@@ -116,6 +121,8 @@ void mw_encoder_close(mw_encoder **penc)
     free(e->key);
     free(e->scratch_frame);
     mw_layout_free(&e->layout);
+    free(e->level);
+    free(e->nonzero);
     mw_bspline_destroy(&e->bspline);
     for (size_t i = 0; i < e->q_count; i++)
         free(e->q[(e->q_head + i) % e->q_cap].data);
@@ -251,54 +258,86 @@ static int32_t quantize_value(const mw_encoder *e, double c, double step, double
     return mw_quantize(c, step);
 }
 
-/* Estimated squared position error summed over the sampled coefficients,
- * weighted by each node's energy in position space; cross terms between
- * nodes are ignored (they average out for independent rounding errors). */
-static double estimate_sse(const mw_encoder *e, double base, double threshold, size_t cstride,
-                           size_t *sampled)
+/* Values estimate_sse quantises at a time: a constant trip count lets the
+ * compiler vectorise it. */
+#define SSE_RUN 32
+
+/* Estimated squared position error summed over the sampled coefficients
+ * (ns of every node, node after node), weighted by each node's energy in
+ * position space; cross terms between nodes are ignored (they average out
+ * for independent rounding errors). */
+static double estimate_sse(const mw_encoder *e, const float *sample, size_t ns, double base,
+                           double threshold)
 {
     double sse = 0;
-    size_t cnt = 0;
     const mw_layout *L = &e->layout;
     for (uint32_t i = 0; i < L->count; i++) {
         double step = node_step(e, base, i), w2 = L->norm[i] * L->norm[i], s = 0;
-        const float *row = e->buf + (size_t)i * e->nch;
-        for (size_t c = 0; c < e->nch; c += cstride) {
+        const float *row = sample + (size_t)i * ns;
+        size_t c = 0;
+        for (; c + SSE_RUN <= ns; c += SSE_RUN) {
+            double e2[SSE_RUN];
+            for (int k = 0; k < SSE_RUN; k++) {
+                double v = row[c + k], err = v - quantize_value(e, v, step, threshold) * step;
+                e2[k] = err * err;
+            }
+            for (int k = 0; k < SSE_RUN; k++) /* in order: the sum of one at a time */
+                s += e2[k];
+        }
+        for (; c < ns; c++) {
             double v = row[c], err = v - quantize_value(e, v, step, threshold) * step;
             s += err * err;
-            cnt++;
         }
         sse += s * w2;
     }
-    *sampled = cnt;
+    return sse;
+}
+
+/* Sampled channels exact_rmse synthesises together: the frame sums run
+ * across them with a constant trip count, so they vectorise. */
+#define EXACT_BLOCK 8
+
+/* Squared position error summed over the frames of nb <= EXACT_BLOCK
+ * channels whose coefficients are off by err (count x EXACT_BLOCK, node by
+ * node), through the inverse pre-filter; sq is scratch of n x EXACT_BLOCK.
+ * The squares are added channel by channel, frame by frame. */
+static double block_sse(const mw_encoder *e, const double *err, size_t nb, double *sq)
+{
+    const mw_layout *L = &e->layout;
+    uint32_t n = L->n;
+    double p[EXACT_BLOCK] = {0}, vel[EXACT_BLOCK] = {0}, sse = 0;
+    for (uint32_t t = 0; t < n; t++) {
+        double x[EXACT_BLOCK] = {0};
+        for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++) {
+            const double *er = err + (size_t)L->terms[k].node * EXACT_BLOCK;
+            double w = L->terms[k].weight;
+            for (int b = 0; b < EXACT_BLOCK; b++)
+                x[b] += w * er[b];
+        }
+        if (e->s.prefilter == MW_PREFILTER_POSITION)
+            for (int b = 0; b < EXACT_BLOCK; b++)
+                p[b] = x[b];
+        else if (e->s.prefilter == MW_PREFILTER_VELOCITY)
+            for (int b = 0; b < EXACT_BLOCK; b++)
+                p[b] += x[b];
+        else
+            for (int b = 0; b < EXACT_BLOCK; b++)
+                p[b] += (vel[b] += x[b]);
+        for (int b = 0; b < EXACT_BLOCK; b++)
+            sq[(size_t)b * n + t] = p[b] * p[b];
+    }
+    for (size_t b = 0; b < nb; b++)
+        for (uint32_t t = 0; t < n; t++)
+            sse += sq[b * n + t];
     return sse;
 }
 
 /* The exact RMS vertex error that quantising with base would give, on a
  * sample of the channels: each channel's error signal is synthesised frame
  * by frame from its coefficients' rounding errors, through the inverse
- * pre-filter, as the decoder would. */
-/* Squared position error summed over the frames of one channel whose
- * coefficients (one per node) are off by err. */
-static double channel_sse(const mw_encoder *e, const double *err)
-{
-    const mw_layout *L = &e->layout;
-    double p = 0, vel = 0, sse = 0;
-    for (uint32_t t = 0; t < L->n; t++) {
-        double x = 0;
-        for (uint32_t k = L->frame_start[t]; k < L->frame_start[t + 1]; k++)
-            x += L->terms[k].weight * err[L->terms[k].node];
-        if (e->s.prefilter == MW_PREFILTER_POSITION)
-            p = x;
-        else if (e->s.prefilter == MW_PREFILTER_VELOCITY)
-            p += x;
-        else
-            p += (vel += x);
-        sse += p * p;
-    }
-    return sse;
-}
-
+ * pre-filter, as the decoder would. Channels go EXACT_BLOCK at a time, and
+ * the squares are summed channel by channel, frame by frame, as if one at
+ * a time. */
 static double exact_rmse(const mw_encoder *e, double base, double threshold)
 {
     const mw_layout *L = &e->layout;
@@ -308,19 +347,31 @@ static double exact_rmse(const mw_encoder *e, double base, double threshold)
     size_t stride = e->nch > want_channels ? (e->nch + want_channels - 1) / want_channels : 1;
     if (stride > 1 && stride % 3 == 0)
         stride++;
-    double *err = malloc((L->count ? L->count : 1) * sizeof(*err));
-    if (!err)
+    size_t sampled = (e->nch + stride - 1) / stride, n = L->n;
+    double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
+    double *sq = malloc(n * EXACT_BLOCK * sizeof(*sq));
+    if (!err || !sq) {
+        free(err);
+        free(sq);
         return INFINITY;
+    }
     double sse = 0;
-    size_t sampled = 0;
-    for (size_t c = 0; c < e->nch; c += stride, sampled++) {
+    for (size_t s0 = 0; s0 < sampled; s0 += EXACT_BLOCK) {
+        size_t nb = sampled - s0 < EXACT_BLOCK ? sampled - s0 : EXACT_BLOCK;
         for (uint32_t i = 0; i < L->count; i++) {
-            double v = e->buf[(size_t)i * e->nch + c], step = node_step(e, base, i);
-            err[i] = v - quantize_value(e, v, step, threshold) * step;
+            const float *row = e->buf + (size_t)i * e->nch + s0 * stride;
+            double step = node_step(e, base, i), *er = err + (size_t)i * EXACT_BLOCK;
+            for (size_t b = 0; b < nb; b++) {
+                double v = row[b * stride];
+                er[b] = v - quantize_value(e, v, step, threshold) * step;
+            }
+            for (size_t b = nb; b < EXACT_BLOCK; b++)
+                er[b] = 0;
         }
-        sse += channel_sse(e, err);
+        sse += block_sse(e, err, nb, sq);
     }
     free(err);
+    free(sq);
     /* Scale the sample to all 3V channels, then per vertex and frame. */
     double total = sse * (double)e->nch / (double)sampled;
     return sqrt(total / ((double)e->topo.nv * L->n));
@@ -356,19 +407,31 @@ static double predictive_pass(mw_encoder *e, double base, double lambda, int sto
             return INFINITY;
         for (size_t c = 0, k = 0; c < e->nch; c += stride, k++)
             errs[(size_t)i * ns + k] = (float)(row[c] - (double)q[c] * step);
-        if (store)
+        if (store) {
+            int32_t any = 0;
+            for (size_t c = 0; c < e->nch; c++)
+                any |= q[c];
             memcpy(row, q, e->nch * sizeof(*q));
+            e->nonzero[i] = any != 0;
+        }
     }
-    double *err = malloc((L->count ? L->count : 1) * sizeof(*err));
-    if (!err)
+    double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
+    double *sq = malloc((size_t)L->n * EXACT_BLOCK * sizeof(*sq));
+    if (!err || !sq) {
+        free(err);
+        free(sq);
         return INFINITY;
+    }
     double sse = 0;
-    for (size_t k = 0; k < ns; k++) {
+    for (size_t k0 = 0; k0 < ns; k0 += EXACT_BLOCK) {
+        size_t nb = ns - k0 < EXACT_BLOCK ? ns - k0 : EXACT_BLOCK;
         for (uint32_t i = 0; i < L->count; i++)
-            err[i] = errs[(size_t)i * ns + k];
-        sse += channel_sse(e, err);
+            for (size_t b = 0; b < EXACT_BLOCK; b++)
+                err[(size_t)i * EXACT_BLOCK + b] = b < nb ? errs[(size_t)i * ns + k0 + b] : 0;
+        sse += block_sse(e, err, nb, sq);
     }
     free(err);
+    free(sq);
     double total = sse * (double)e->nch / (double)ns;
     return sqrt(total / ((double)e->topo.nv * L->n));
 }
@@ -403,22 +466,42 @@ static void emit_key(mw_encoder *e, const float *frame0, double step)
     enqueue(e, &b, &meta);
 }
 
-/* Codes nodes [i0, i1) over vertex positions [r0, r0 + nvr) into b (head + body). */
+/* A packet's nodes quantised on demand, one at a time (the rate search
+ * codes with many quantisers before it picks one). */
+typedef struct quantize_ctx {
+    const mw_encoder *e;
+    uint32_t i0, r0, nvr;
+    double base, threshold;
+} quantize_ctx;
+
+static const int32_t *quantize_node(void *ctx, uint32_t k, int32_t *q)
+{
+    const quantize_ctx *x = ctx;
+    const mw_encoder *e = x->e;
+    double step = node_step(e, x->base, x->i0 + k);
+    const float *row = e->buf + (size_t)(x->i0 + k) * e->nch + (size_t)x->r0 * 3;
+    for (size_t c = 0; c < (size_t)x->nvr * 3; c++)
+        q[c] = quantize_value(e, row[c], step, x->threshold);
+    return q;
+}
+
+/* Codes nodes [i0, i1) over vertex positions [r0, r0 + nvr) into b (head +
+ * body): from the rows quantised in place, else quantising them as the
+ * coder asks for them. */
 static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uint32_t r0,
-                       uint32_t nvr, double base, double threshold, int32_t *qbuf)
+                       uint32_t nvr, double base, double threshold)
 {
     const mw_layout *L = &e->layout;
-    size_t per = (size_t)nvr * 3;
     uint32_t first = UINT32_MAX, last = 0;
+    quantize_ctx qx = {e, i0, r0, nvr, base, threshold};
+    mw_coefblock blk = {NULL, e->level + i0, i1 - i0, r0, nvr, 0, NULL, quantize_node, &qx};
+    if (e->quantised) {
+        blk.q = (const int32_t *)e->buf + (size_t)i0 * e->nch + (size_t)r0 * 3;
+        blk.stride = e->nch;
+        blk.nonzero = nvr == e->topo.nv ? e->nonzero + i0 : NULL;
+        blk.values = NULL;
+    }
     for (uint32_t i = i0; i < i1; i++) {
-        double step = node_step(e, base, i);
-        const float *row = e->buf + (size_t)i * e->nch + (size_t)r0 * 3;
-        int32_t *q = qbuf + (size_t)(i - i0) * per;
-        if (e->quantised)
-            memcpy(q, row, per * sizeof(*q));
-        else
-            for (size_t c = 0; c < per; c++)
-                q[c] = quantize_value(e, row[c], step, threshold);
         if (L->nodes[i].s < first) first = L->nodes[i].s;
         if (L->nodes[i].e > last) last = L->nodes[i].e;
     }
@@ -436,25 +519,25 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     h.step = (float)base;
     b->size = 0;
     mw_packet_head_write(b, &h);
-    uint8_t *level = malloc(i1 - i0);
-    if (!level)
-        return MW_ENOMEM;
-    for (uint32_t i = i0; i < i1; i++)
-        level[i - i0] = (uint8_t)L->nodes[i].level;
-    mw_coefblock blk = {qbuf, level, i1 - i0, r0, nvr};
-    int err = mw_coef_write(b, e->s.profile, &e->topo, e->ctab, &blk);
-    free(level);
-    return err;
+    return mw_coef_write(b, e->s.profile, &e->topo, e->ctab, &blk);
 }
 
-static int grow_qbuf(int32_t **qbuf, size_t *cap, size_t need)
+/* Quantises the segment's rows in place, each value into the int32_t that
+ * takes its float's room, and notes which rows are nonzero. */
+static void quantize_segment(mw_encoder *e, double base, double threshold)
 {
-    if (need <= *cap)
-        return 0;
-    free(*qbuf);
-    *qbuf = malloc(need * sizeof(**qbuf));
-    *cap = *qbuf ? need : 0;
-    return *qbuf ? 0 : -1;
+    for (uint32_t i = 0; i < e->layout.count; i++) {
+        double step = node_step(e, base, i);
+        const float *row = e->buf + (size_t)i * e->nch;
+        int32_t *q = (int32_t *)e->buf + (size_t)i * e->nch;
+        int32_t any = 0;
+        for (size_t c = 0; c < e->nch; c++) {
+            q[c] = quantize_value(e, row[c], step, threshold);
+            any |= q[c];
+        }
+        e->nonzero[i] = any != 0;
+    }
+    e->quantised = 1;
 }
 
 /* Cuts the segment's nodes into packets near the target size and queues
@@ -467,17 +550,15 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
     const mw_layout *L = &e->layout;
     size_t target = e->s.packet_bytes;
     uint32_t nv = e->topo.nv;
-    int32_t *qbuf = NULL;
-    size_t qcap = 0;
     mw_bytes b;
     mw_bytes_init(&b);
     int64_t total = 0;
     size_t *alone = malloc((L->count ? L->count : 1) * sizeof(*alone));
     uint8_t *sent = calloc(L->count ? L->count : 1, 1);
-    if (!alone || !sent || grow_qbuf(&qbuf, &qcap, e->nch) < 0)
+    if (!alone || !sent)
         total = -1;
     for (uint32_t i = 0; i < L->count && total >= 0; i++) {
-        if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold, qbuf) < 0)
+        if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold) < 0)
             total = -1;
         alone[i] = b.size;
     }
@@ -501,10 +582,6 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
             while (j < L->count && alone[j] <= 2 * target && est + alone[j] <= target)
                 est += alone[j++];
         }
-        if (grow_qbuf(&qbuf, &qcap, (size_t)(j - i) * e->nch) < 0) {
-            total = -1;
-            break;
-        }
         uint32_t first = UINT32_MAX, last = 0;
         for (uint32_t k = i; k < j; k++) {
             if (L->nodes[k].s < first) first = L->nodes[k].s;
@@ -513,7 +590,7 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
         for (uint32_t c = 0; c < nchunks && total >= 0; c++) {
             uint32_t r0 = (uint32_t)((uint64_t)nv * c / nchunks);
             uint32_t r1 = (uint32_t)((uint64_t)nv * (c + 1) / nchunks);
-            if (code_packet(e, &b, i, j, r0, r1 - r0, base, threshold, qbuf) < 0) {
+            if (code_packet(e, &b, i, j, r0, r1 - r0, base, threshold) < 0) {
                 total = -1;
                 break;
             }
@@ -539,7 +616,6 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
         i = j;
     }
     mw_bytes_free(&b);
-    free(qbuf);
     free(alone);
     free(sent);
     return total;
@@ -566,8 +642,12 @@ static int transform_segment(mw_encoder *e)
         for (uint32_t i = 0; i < L->count; i++) {
             const double *src = x + (size_t)L->nodes[i].row * BLOCK_CHANNELS;
             float *dst = e->buf + (size_t)i * e->nch + c0;
-            for (size_t c = 0; c < nb; c++)
-                dst[c] = (float)src[c];
+            if (nb == BLOCK_CHANNELS) /* a constant trip count: vectorised */
+                for (size_t c = 0; c < BLOCK_CHANNELS; c++)
+                    dst[c] = (float)src[c];
+            else
+                for (size_t c = 0; c < nb; c++)
+                    dst[c] = (float)src[c];
         }
     }
     free(x);
@@ -580,9 +660,21 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     if (e->layout.n == n && e->layout.nodes)
         return MW_OK;
     mw_layout_free(&e->layout);
+    free(e->level);
+    free(e->nonzero);
+    e->level = e->nonzero = NULL;
     int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter);
     if (err < 0)
         return err;
+    uint32_t cnt = e->layout.count ? e->layout.count : 1;
+    e->level = malloc(cnt);
+    e->nonzero = malloc(cnt);
+    if (!e->level || !e->nonzero) {
+        mw_layout_free(&e->layout);
+        return MW_ENOMEM;
+    }
+    for (uint32_t i = 0; i < e->layout.count; i++)
+        e->level[i] = (uint8_t)e->layout.nodes[i].level;
     if (!e->bspline || mw_bspline_levels(e->bspline) != e->layout.J) {
         mw_bspline_destroy(&e->bspline);
         if (mw_bspline_create(&e->bspline, e->layout.J) < 0)
@@ -687,16 +779,27 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
         cstride++;
     double want = e->s.rmse * diag;
     double lo = want * 0.5, hi = want * 4096;
+    /* The sample, gathered once: the bisection reads it 30 times. */
+    size_t ns = (e->nch + cstride - 1) / cstride, cnt = ns * L->count;
+    float *sample = malloc((cnt ? cnt : 1) * sizeof(*sample));
+    if (!sample) {
+        e->error = 1;
+        *base = hi;
+        return;
+    }
+    for (uint32_t i = 0; i < L->count; i++)
+        for (size_t j = 0; j < ns; j++)
+            sample[(size_t)i * ns + j] = e->buf[(size_t)i * e->nch + j * cstride];
     for (int it = 0; it < 30; it++) {
         double mid = sqrt(lo * hi);
-        size_t cnt;
-        double sse = estimate_sse(e, mid, 0.0, cstride, &cnt);
+        double sse = estimate_sse(e, sample, ns, mid, 0.0);
         /* sse sums squared coordinate errors over the sample; one vertex
          * has three coordinates and the segment n frames. */
         double frac = cnt ? (double)cnt / (double)total : 1;
         double mse_vertex = sse / frac / ((double)e->topo.nv * L->n);
         if (sqrt(mse_vertex) > want) hi = mid; else lo = mid;
     }
+    free(sample);
     /* The estimate ignores cross terms between overlapping basis functions;
      * check the real error and step down until the target holds. */
     for (int it = 0; it < 12; it++) {
@@ -717,7 +820,7 @@ static int encode_segment(mw_encoder *e)
     if (err < 0)
         return err;
     if (e->layout.count > e->buf_rows) {
-        float *nb = realloc(e->buf, (size_t)e->layout.count * e->nch * sizeof(float));
+        float *nb = mw_bigbuf_realloc(e->buf, (size_t)e->layout.count * e->nch * sizeof(float));
         if (!nb)
             return MW_ENOMEM;
         e->buf = nb;
@@ -731,9 +834,13 @@ static int encode_segment(mw_encoder *e)
     if ((err = transform_segment(e)) < 0)
         return err;
     choose_quantiser(e, &base, &threshold);
-    int64_t pk = packetize(e, base, threshold, 0);
+    /* The predictive quantiser leaves the rows quantised; otherwise (the
+     * paper profile, or it could not run) they are quantised here. */
+    if (!e->quantised)
+        quantize_segment(e, base, threshold);
+    int64_t bytes = packetize(e, base, threshold, 0);
     e->quantised = 0;
-    if (pk < 0)
+    if (bytes < 0)
         return MW_ENOMEM;
     e->seg_index++;
     e->seg_start += n;
@@ -800,12 +907,20 @@ int mw_encoder_send_frame(mw_encoder *e, const float *xyz)
         if (!isfinite(xyz[i]))
             return MW_EINVAL;
     if (e->nbuf >= e->buf_rows) {
-        /* Room for the frames; the node rows, a few more, are made room for
-         * when the segment is coded. An animation of unknown length grows. */
+        /* Room for the frames and for the node rows of a full segment, a
+         * few more: growing it later would copy it (realloc does not always
+         * move pages). An animation of unknown length grows. */
         size_t rows = (size_t)e->seg_len + 8;
-        if (e->s.total_frames == 0 && e->s.segment_frames == 0)
+        if (e->s.total_frames == 0 && e->s.segment_frames == 0) {
             rows = e->buf_rows ? e->buf_rows * 2 : 256;
-        float *nb = realloc(e->buf, rows * e->nch * sizeof(float));
+        } else {
+            int err = prepare_layout(e, e->seg_len);
+            if (err < 0)
+                return err;
+            if (e->layout.count > rows)
+                rows = e->layout.count;
+        }
+        float *nb = mw_bigbuf_realloc(e->buf, rows * e->nch * sizeof(float));
         if (!nb)
             return MW_ENOMEM;
         e->buf = nb;

@@ -199,7 +199,7 @@ static inline void enc_put(mw_rc_enc *e, uint8_t b)
         enc_grow_put(e, b);
 }
 
-static void enc_shift_low(mw_rc_enc *e)
+void mw_rc_enc_shift_low(mw_rc_enc *e)
 {
     if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
         uint8_t carry = (uint8_t)(e->low >> 32);
@@ -217,30 +217,13 @@ static void enc_shift_low(mw_rc_enc *e)
     e->low = (e->low & 0x00FFFFFFu) << 8;
 }
 
-static inline void enc_normalize(mw_rc_enc *e)
-{
-    while (e->range < RC_TOP) {
-        e->range <<= 8;
-        enc_shift_low(e);
-    }
-}
-
-void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
-{
-    uint32_t bound = (e->range >> PROB_BITS) * mw_bitmodel_p0(m);
-    uint32_t mask = 0u - (uint32_t)(bit != 0);
-    e->low += bound & mask;
-    e->range = bound ^ ((bound ^ (e->range - bound)) & mask);
-    mw_bitmodel_update(m, mask);
-    enc_normalize(e);
-}
 
 /* Up to 16 equiprobable bits: range >= 2^24, so range >> 16 >= 256 is left. */
 static void enc_bypass16(mw_rc_enc *e, uint32_t value, int nbits)
 {
     e->range >>= nbits;
     e->low += (uint64_t)(value & ((1u << nbits) - 1)) * e->range;
-    enc_normalize(e);
+    mw_rc_enc_normalize(e);
 }
 
 void mw_rc_encode_bypass(mw_rc_enc *e, uint32_t value, int nbits)
@@ -282,7 +265,7 @@ void mw_rc_encode_uint(mw_rc_enc *e, mw_uintmodel *m, uint32_t value)
 int mw_rc_enc_finish(mw_rc_enc *e)
 {
     for (int i = 0; i < 5; i++)
-        enc_shift_low(e);
+        mw_rc_enc_shift_low(e);
     return e->error ? -1 : 0;
 }
 

@@ -48,7 +48,7 @@ typedef struct mw_rc_enc {
 } mw_rc_enc;
 
 void mw_rc_enc_init(mw_rc_enc *e);
-void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit);
+static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit);
 void mw_rc_encode_bypass(mw_rc_enc *e, uint32_t value, int nbits); /* nbits <= 16 */
 void mw_rc_encode_uint(mw_rc_enc *e, mw_uintmodel *m, uint32_t value);
 /* Flushes; returns 0, or -1 if an allocation failed. The bytes are e->buf[0..size). */
@@ -75,7 +75,7 @@ void mw_bitmodel_learn(mw_bitmodel *m, int bit);
 void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value);
 
 /* ---- inline: a decision costs a few instructions, and the coefficient
- * decoder makes one or more per value, so these are in the header ---- */
+ * coders make one or more per value, so these are in the header ---- */
 
 #define MW_RC_TOP (1u << 24)
 #define MW_RC_PROB_BITS 16
@@ -135,6 +135,27 @@ static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m)
     mw_bitmodel_update(m, mask);
     mw_rc_dec_normalize(d);
     return (int)(mask & 1);
+}
+
+/* The encoder's step: enc_shift_low is out of line (rare: once a byte). */
+void mw_rc_enc_shift_low(mw_rc_enc *e);
+
+static inline void mw_rc_enc_normalize(mw_rc_enc *e)
+{
+    while (e->range < MW_RC_TOP) {
+        e->range <<= 8;
+        mw_rc_enc_shift_low(e);
+    }
+}
+
+static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
+{
+    uint32_t bound = (e->range >> MW_RC_PROB_BITS) * mw_bitmodel_p0(m);
+    uint32_t mask = 0u - (uint32_t)(bit != 0);
+    e->low += bound & mask;
+    e->range = bound ^ ((bound ^ (e->range - bound)) & mask);
+    mw_bitmodel_update(m, mask);
+    mw_rc_enc_normalize(e);
 }
 
 #endif
