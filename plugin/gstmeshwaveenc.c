@@ -194,7 +194,8 @@ enum
   PROP_STEP,
   PROP_ORDER,
   PROP_SEGMENT,
-  PROP_PACKET_SIZE
+  PROP_PACKET_SIZE,
+  PROP_EFFORT
 };
 
 typedef enum
@@ -228,6 +229,7 @@ struct _GstMeshwaveEnc
   GstMeshwaveEncOrder order;
   guint segment;
   guint packet_size;
+  guint effort;
 
   /* negotiated input, with the stream lock (object lock for the rate,
    * which the latency query reads) */
@@ -392,6 +394,7 @@ fill_settings (GstMeshwaveEnc * self, mw_encoder_settings * s)
     s->step = self->step;
   s->segment_frames = self->segment;
   s->packet_bytes = self->packet_size;
+  s->effort = self->effort;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -868,6 +871,9 @@ gst_meshwave_enc_set_property (GObject * object, guint prop_id,
     case PROP_PACKET_SIZE:
       self->packet_size = g_value_get_uint (value);
       break;
+    case PROP_EFFORT:
+      self->effort = g_value_get_uint (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -912,6 +918,9 @@ gst_meshwave_enc_get_property (GObject * object, guint prop_id,
       break;
     case PROP_PACKET_SIZE:
       g_value_set_uint (value, self->packet_size);
+      break;
+    case PROP_EFFORT:
+      g_value_set_uint (value, self->effort);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -1038,12 +1047,27 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
    * GstMeshwaveEnc:packet-size:
    *
    * The packet size the encoder aims for, in bytes; 0 is the library's
-   * default (1400, for one packet an MTU).
+   * default: about 16 packets a segment, between 1400 bytes and 64 KiB
+   * (rtpmeshwavepay asks upstream for MTU-sized ones).
    */
   g_object_class_install_property (gobject_class, PROP_PACKET_SIZE,
       g_param_spec_uint ("packet-size", "Packet size",
-          "Aim for packets of about this many bytes (0 = 1400)", 0,
+          "Aim for packets of about this many bytes (0 = about 16 a segment, "
+          "1400 B to 64 KiB)", 0,
           MW_RECORD_MAX_PAYLOAD, DEFAULT_PACKET_SIZE, flags));
+  /**
+   * GstMeshwaveEnc:effort:
+   *
+   * How hard the default profile works for size at the error asked: 0
+   * rounds every coefficient to nearest (fastest); 1 rounds a value toward
+   * the coder's prediction where that saves more bits than it costs error,
+   * about 5% smaller at the same rmse for about half the encoding speed.
+   */
+  g_object_class_install_property (gobject_class, PROP_EFFORT,
+      g_param_spec_uint ("effort", "Effort",
+          "0: round coefficients to nearest (fastest); 1: trade error for "
+          "bits value by value (about 5% smaller, half the speed)", 0,
+          MW_EFFORT_MAX, 0, flags));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

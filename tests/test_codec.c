@@ -53,6 +53,25 @@ static void test_default_cloth(void)
     }
     s.order = MW_ORDER_TIME;
 
+    /* Effort 1 trades error for bits value by value: still within the
+     * target, smaller, and alike in every order (its models are per level). */
+    s.effort = 1;
+    float *rdo = malloc(n * sizeof(float));
+    m = roundtrip(&cloth, &s, &pk, rdo, "cloth default rmse 1e-4 effort 1");
+    CHECKF(m.rmse_diag <= 1e-4, "effort 1: rmse/diag %g above the 1e-4 target", m.rmse_diag);
+    CHECKF(m.max_diag < 2e-3, "effort 1: max/diag %g", m.max_diag);
+    size_t bytes_rdo = pktlist_bytes(&pk, 1);
+    CHECKF(bytes_rdo < bytes_default * 0.99, "effort 1: %zu bytes, effort 0: %zu", bytes_rdo,
+           bytes_default);
+    pktlist_free(&pk);
+    s.order = MW_ORDER_PROGRESSIVE;
+    roundtrip(&cloth, &s, &pk, out, "cloth progressive order effort 1");
+    CHECKF(memcmp(rdo, out, n * sizeof(float)) == 0, "effort 1: progressive decodes differently");
+    pktlist_free(&pk);
+    free(rdo);
+    s.order = MW_ORDER_TIME;
+    s.effort = 0;
+
     /* Tighter and looser targets move the error and the size the right way. */
     s.rmse = 1e-5;
     m = roundtrip(&cloth, &s, &pk, out, "cloth default rmse 1e-5");
@@ -186,6 +205,9 @@ static void test_bad_input(void)
     uint32_t tri[3] = {0, 1, 5};
     CHECK(mw_encoder_open(&enc, &s, 3, tri, 1) == MW_EINVAL && enc == NULL);
     s.rmse = -1;
+    CHECK(mw_encoder_open(&enc, &s, 3, NULL, 0) == MW_EINVAL);
+    mw_encoder_default_settings(&s);
+    s.effort = MW_EFFORT_MAX + 1;
     CHECK(mw_encoder_open(&enc, &s, 3, NULL, 0) == MW_EINVAL);
     mw_encoder_default_settings(&s);
     s.total_frames = 3;

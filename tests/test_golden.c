@@ -141,6 +141,10 @@ int main(void)
     s.segment_frames = 16;
     s.order = MW_ORDER_PROGRESSIVE;
     golden_case("default-segments-progressive", &s, &a, update);
+    mw_encoder_default_settings(&s);
+    s.packet_bytes = 256;
+    s.effort = 1;
+    golden_case("default-effort1", &s, &a, update);
     mw_encoder_paper_settings(&s);
     s.packet_bytes = 256;
     golden_case("paper", &s, &a, update);

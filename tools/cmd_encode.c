@@ -13,7 +13,7 @@
 static const char encode_help[] =
     "usage: meshwave encode INPUT -o OUT.mwv [--topology MESH.obj] [--fps N] [--rmse R | --bpfv B]\n"
     "                       [--profile paper [--prefilter position|velocity|acceleration] [--tolerance E] [--keep F] [--step S]]\n"
-    "                       [--order time|depth-first|progressive] [--segment FRAMES]\n"
+    "                       [--order time|depth-first|progressive] [--segment FRAMES] [--effort 0|1]\n"
     "\n"
     "Compresses an animation (.pc2, .mdd, an OBJ pattern such as frames/%04d.obj, or a\n"
     ".mwv, which is decoded first; '-' reads a .mwv from stdin) into a .mwv stream.\n"
@@ -24,6 +24,9 @@ static const char encode_help[] =
     "  --fps N               frame rate: 25, 29.97 or 30000/1001 (default: the file's, else 25)\n"
     "  --rmse R              target RMS error / bbox diagonal (default profile: 1e-4)\n"
     "  --bpfv B              target bits per vertex per frame instead of --rmse\n"
+    "  --effort N            0: round coefficients to nearest (default, fastest); 1: trade\n"
+    "                        error for bits value by value (about 5% smaller at the same\n"
+    "                        --rmse, half the encoding speed)\n"
     "  --profile NAME        default (range coding, prediction) or paper (threshold,\n"
     "                        uniform quantiser, Huffman: the published chain)\n"
     "  --order NAME          time (frames complete in order; default), depth-first (the\n"
@@ -45,7 +48,7 @@ static const char encode_help[] =
 
 enum {
     O_OUTPUT, O_TOPOLOGY, O_FPS, O_RMSE, O_BPFV, O_PROFILE, O_PREFILTER, O_TOLERANCE,
-    O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_VERBOSE, O_HELP
+    O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_EFFORT, O_VERBOSE, O_HELP
 };
 
 static const cli_opt encode_opts[] = {
@@ -55,7 +58,8 @@ static const cli_opt encode_opts[] = {
     [O_PREFILTER] = {"prefilter", 0, 1}, [O_TOLERANCE] = {"tolerance", 0, 1},
     [O_KEEP] = {"keep", 0, 1},         [O_STEP] = {"step", 0, 1},
     [O_ORDER] = {"order", 0, 1},       [O_SEGMENT] = {"segment", 0, 1},
-    [O_PACKET] = {"packet-bytes", 0, 1}, [O_VERBOSE] = {"verbose", 'v', 0},
+    [O_PACKET] = {"packet-bytes", 0, 1}, [O_EFFORT] = {"effort", 0, 1},
+    [O_VERBOSE] = {"verbose", 'v', 0},
     [O_HELP] = {"help", 'h', 0},       {NULL, 0, 0},
 };
 
@@ -154,7 +158,7 @@ int cmd_encode(int argc, char **argv)
     const char *input = NULL, *output = NULL, *topology = NULL;
     const char *profile = NULL, *prefilter = NULL, *order = NULL;
     const char *rmse = NULL, *bpfv = NULL, *tolerance = NULL, *keep = NULL, *step = NULL;
-    const char *segment = NULL, *packet = NULL, *fps = NULL;
+    const char *segment = NULL, *packet = NULL, *fps = NULL, *effort = NULL;
     int verbose = 0;
     cli_args a;
     cli_args_init(&a, argc, argv, encode_opts, cmd);
@@ -181,6 +185,7 @@ int cmd_encode(int argc, char **argv)
         case O_ORDER: order = arg; break;
         case O_SEGMENT: segment = arg; break;
         case O_PACKET: packet = arg; break;
+        case O_EFFORT: effort = arg; break;
         case O_VERBOSE: verbose = 1; break;
         case O_HELP: fputs(encode_help, stdout); return CLI_OK;
         }
@@ -240,6 +245,8 @@ int cmd_encode(int argc, char **argv)
     if (packet &&
         cli_parse_u32(cmd, "--packet-bytes", packet, 64, MW_RECORD_MAX_PAYLOAD,
                       &s.packet_bytes) != CLI_OK)
+        return CLI_USAGE;
+    if (effort && cli_parse_u32(cmd, "--effort", effort, 0, MW_EFFORT_MAX, &s.effort) != CLI_OK)
         return CLI_USAGE;
     uint32_t fps_num = 0, fps_den = 0;
     if (fps && cli_parse_fps(cmd, "--fps", fps, &fps_num, &fps_den) != CLI_OK)

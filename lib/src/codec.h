@@ -206,11 +206,13 @@ typedef struct mw_coefquant mw_coefquant;
 int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeftables *tab);
 void mw_coefquant_destroy(mw_coefquant **cq); /* takes NULL; clears *cq */
 void mw_coefquant_start(mw_coefquant *cq, int refit);
-/* x: the node's 3V coefficients, quantised with step 1 / inv_step into q
- * (3V, each |q| <= MW_COEF_MAX); lambda in squared steps per bit, 0 rounds
- * to nearest. MW_OK or MW_ENOMEM. */
-int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigned level,
-                      double lambda, int32_t *q);
+/* x: the node's coefficients of vertex positions 0 .. nvr - 1 (nvr <= V;
+ * fewer make a cheaper estimate, every vertex's earlier neighbours being
+ * among them), quantised with step 1 / inv_step into q (3 nvr, each |q| <=
+ * MW_COEF_MAX); lambda in squared steps per bit, 0 rounds to nearest.
+ * MW_OK or MW_ENOMEM. */
+int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv_step,
+                      unsigned level, double lambda, int32_t *q);
 
 /* ---- packet.c: packet syntax ---- */
 

@@ -731,14 +731,14 @@ static inline uint32_t residual_cost(const coef_models *m, int ctx, int sctx, ui
            mw_uintmodel_cost(&m->mag[ctx], (uint32_t)(mag - 1));
 }
 
-int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigned level,
-                      double lambda, int32_t *q)
+int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv_step,
+                      unsigned level, double lambda, int32_t *q)
 {
-    size_t per = cq->per;
+    size_t per = (size_t)nvr * 3 < cq->per ? (size_t)nvr * 3 : cq->per;
     int l = level < MAX_LEVELS ? (int)level : MAX_LEVELS - 1;
-    if (!cq->spare_res && !(cq->spare_res = malloc((per + 1) * sizeof(*cq->spare_res))))
+    if (!cq->spare_res && !(cq->spare_res = malloc((cq->per + 1) * sizeof(*cq->spare_res))))
         return MW_ENOMEM;
-    if (!cq->spare_act && !(cq->spare_act = malloc((per + 1) * sizeof(*cq->spare_act))))
+    if (!cq->spare_act && !(cq->spare_act = malloc((cq->per + 1) * sizeof(*cq->spare_act))))
         return MW_ENOMEM;
     /* A node whose every value rounds to zero stays zero (nothing to
      * predict from, and no value may move further from its coefficient
@@ -746,12 +746,13 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigne
      * per-value work here nor teaches the models anything. As a previous
      * node it predicts like zeros; the temporal fit still counts the pair
      * (rc_write does). Most fine nodes of smooth motion are such. */
-    float xmax = 0;
-    for (size_t i = 0; i < per; i++) {
-        float ax = fabsf(x[i]);
-        xmax = ax > xmax ? ax : xmax;
+    int any = 0;
+    for (size_t i0 = 0; i0 < per && !any; i0 += 64) {
+        size_t i1 = per - i0 < 64 ? per : i0 + 64;
+        for (size_t i = i0; i < i1; i++)
+            any |= fabs((double)x[i] * inv_step) >= 0.5;
     }
-    if ((double)xmax * inv_step < 0.5) {
+    if (!any) {
         memset(q, 0, per * sizeof(*q));
         if (cq->have[l] && !cq->zero[l])
             cq->sxx[l] += cq->energy[l];
@@ -781,7 +782,8 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, double inv_step, unsigne
             if (v < -MW_COEF_MAX) v = -MW_COEF_MAX;
             double u = v - (double)pred, au = fabs(u);
             int neg = u < 0;
-            uint64_t mag = (uint64_t)floor(au + 0.5);
+            /* au >= 0: truncation is floor, without a call into libm */
+            uint64_t mag = (uint64_t)(au + 0.5);
             int ctx = context(na[a], act, pact, i, a);
             int sctx = tp < 0 ? 0 : tp == 0 ? 1 : 2;
             if (lam > 0 && mag > 0) {

@@ -31,8 +31,11 @@
  * and checks it exactly within this many multiply-adds. */
 #define RATE_SAMPLE 1000000
 #define EXACT_BUDGET 6e7
-/* The predictive quantiser keeps the errors of at most this many. */
+/* The predictive quantiser keeps the errors of at most this many, and
+ * searches its step on the first quarter of the vertices when that is at
+ * least this many. */
 #define PREDICTIVE_SAMPLE 4000000
+#define PREDICTIVE_SEARCH_VERTICES 16384
 
 typedef struct queued {
     uint8_t *data;
@@ -105,6 +108,8 @@ static int valid_settings(const mw_encoder_settings *s)
         !(s->keep >= 0 && s->keep <= 1) || !(s->step >= 0 && isfinite(s->step)))
         return 0;
     if (s->profile == MW_PROFILE_DEFAULT && s->rmse == 0 && s->bpfv == 0)
+        return 0;
+    if (s->effort > MW_EFFORT_MAX)
         return 0;
     return 1;
 }
@@ -392,20 +397,21 @@ static size_t exact_stride(const mw_encoder *e, size_t max_values)
     return stride;
 }
 
-/* One pass of the predictive quantiser at base: the exact RMS vertex error
- * on the channels every stride-th (errs: count x those channels, scratch);
- * with store, the rows then hold the quantised values. */
+/* One pass of the predictive quantiser at base over vertex positions
+ * 0 .. nvr - 1: the exact RMS vertex error on the channels every
+ * stride-th among them (errs: count x those channels, scratch); with store
+ * (nvr = V), the rows then hold the quantised values. */
 static double predictive_pass(mw_encoder *e, double base, double lambda, int store,
-                              size_t stride, float *errs, int32_t *q)
+                              uint32_t nvr, size_t stride, float *errs, int32_t *q)
 {
     const mw_layout *L = &e->layout;
-    size_t ns = (e->nch + stride - 1) / stride;
+    size_t nch = (size_t)nvr * 3, ns = (nch + stride - 1) / stride;
     for (uint32_t i = 0; i < L->count; i++) {
         double step = node_step(e, base, i);
         float *row = e->buf + (size_t)i * e->nch;
-        if (mw_coefquant_node(e->cq, row, 1.0 / step, L->nodes[i].level, lambda, q) < 0)
+        if (mw_coefquant_node(e->cq, row, nvr, 1.0 / step, L->nodes[i].level, lambda, q) < 0)
             return INFINITY;
-        for (size_t c = 0, k = 0; c < e->nch; c += stride, k++)
+        for (size_t c = 0, k = 0; c < nch; c += stride, k++)
             errs[(size_t)i * ns + k] = (float)(row[c] - (double)q[c] * step);
         if (store) {
             int32_t any = 0;
@@ -432,8 +438,8 @@ static double predictive_pass(mw_encoder *e, double base, double lambda, int sto
     }
     free(err);
     free(sq);
-    double total = sse * (double)e->nch / (double)ns;
-    return sqrt(total / ((double)e->topo.nv * L->n));
+    double total = sse * (double)nch / (double)ns;
+    return sqrt(total / ((double)nvr * L->n));
 }
 
 /* ---- packets of one segment ---- */
@@ -700,6 +706,15 @@ static void predictive_quantiser(mw_encoder *e, double *base, double want)
     double lambda = RDO_LAMBDA;
     if (!e->cq && mw_coefquant_create(&e->cq, &e->topo, e->ctab) < 0)
         return;
+    /* The search runs on the first vertices of the traversal only (each
+     * one's earlier neighbours are among them, so it quantises them as a
+     * whole pass would, up to what the models learnt elsewhere), aiming
+     * at the error those vertices had with nearest rounding scaled like
+     * the whole; one pass over every vertex then checks the real error. */
+    uint32_t nv = e->topo.nv;
+    uint32_t nsub = nv > 4 * PREDICTIVE_SEARCH_VERTICES
+                  ? (nv / 4 > PREDICTIVE_SEARCH_VERTICES ? nv / 4 : PREDICTIVE_SEARCH_VERTICES)
+                  : nv;
     size_t stride = exact_stride(e, PREDICTIVE_SAMPLE);
     size_t ns = (e->nch + stride - 1) / stride;
     float *errs = malloc(((size_t)L->count * ns + 1) * sizeof(*errs));
@@ -711,29 +726,46 @@ static void predictive_quantiser(mw_encoder *e, double *base, double want)
     }
     /* A pass rounding to nearest fits the temporal weights. */
     mw_coefquant_start(e->cq, 1);
-    double b = *base, best = 0, fail = INFINITY;
-    double r = predictive_pass(e, b, 0.0, 0, stride, errs, q);
+    double b = *base, best = 0, fail = INFINITY, target = want;
+    double r = predictive_pass(e, b, 0.0, 0, nsub, stride, errs, q);
+    if (nsub < nv) {
+        double whole = exact_rmse(e, b, 0.0);
+        if (isfinite(whole) && whole > 0)
+            target = want * r / whole;
+    }
     mw_coefquant_start(e->cq, 1);
     for (int it = 0; it < 8 && isfinite(r); it++) {
         mw_coefquant_start(e->cq, 0);
-        r = predictive_pass(e, b, lambda, 0, stride, errs, q);
-        if (r <= want * 0.999) {
+        r = predictive_pass(e, b, lambda, 0, nsub, stride, errs, q);
+        /* aiming under the check below when searching on part */
+        double hi = nsub < nv ? 0.985 : 0.999, lo = nsub < nv ? 0.97 : 0.985;
+        if (r <= target * hi) {
             if (b > best)
                 best = b;
-            if (r >= want * 0.985)
+            if (r >= target * lo)
                 break;
         } else if (b < fail) {
             fail = b;
         }
         /* The error is about proportional to the base, but the decisions
          * make it a little rough: stay inside what has been measured. */
-        b *= want * 0.993 / r;
+        b *= target * (nsub < nv ? 0.978 : 0.993) / r;
         if (best > 0 && isfinite(fail) && (b <= best || b >= fail))
             b = sqrt(best * fail);
     }
+    /* On part of the vertices, check on all of them and step down until
+     * the real error is under want (else keep rounding to nearest). */
+    for (int it = 0; it < 4 && best > 0 && nsub < nv; it++) {
+        mw_coefquant_start(e->cq, 0);
+        r = predictive_pass(e, best, lambda, 0, nv, stride, errs, q);
+        /* A sample of the channels: a wider margin than a whole pass's. */
+        if (r <= want * 0.99)
+            break;
+        best = it < 3 && isfinite(r) ? best * want * 0.985 / r : 0;
+    }
     if (best > 0) {
         mw_coefquant_start(e->cq, 0);
-        predictive_pass(e, best, lambda, 1, stride, errs, q);
+        predictive_pass(e, best, lambda, 1, nv, stride, errs, q);
         e->quantised = 1;
         *base = best;
     }
@@ -810,7 +842,8 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
         lo *= 0.98 * want / r;
     }
     *base = lo;
-    predictive_quantiser(e, base, want);
+    if (e->s.effort >= 1)
+        predictive_quantiser(e, base, want);
 }
 
 static int encode_segment(mw_encoder *e)

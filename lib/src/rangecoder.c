@@ -66,7 +66,7 @@ const uint8_t mw_rc_rate_shift[256] = {
 
 /* -log2((32768 + 256 i + 128) / 65536) in 1/256 bit: the cost of a
  * probability whose top bit is set, by its next seven bits. */
-static const uint8_t cost_table[128] = {
+const uint8_t mw_rc_cost_table[128] = {
     255, 252, 249, 246, 243, 240, 238, 235, 232, 230, 227, 224, 222, 219, 216, 214,
     211, 209, 206, 204, 201, 199, 196, 194, 191, 189, 187, 184, 182, 179, 177, 175,
     172, 170, 168, 166, 163, 161, 159, 157, 154, 152, 150, 148, 146, 144, 142, 139,
@@ -96,23 +96,7 @@ void mw_uintmodel_init(mw_uintmodel *m)
     }
 }
 
-uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
-{
-    uint32_t p = mw_bitmodel_p0(m);
-    if (bit)
-        p = (1u << PROB_BITS) - p;
-    uint32_t cost = 0;
-    while (p < 1u << (PROB_BITS - 1)) {
-        p <<= 1;
-        cost += 256;
-    }
-    return cost + cost_table[(p >> 8) & 127];
-}
 
-void mw_bitmodel_learn(mw_bitmodel *m, int bit)
-{
-    mw_bitmodel_update(m, bit ? ~0u : 0u);
-}
 
 /* What mw_rc_encode_uint would cost for value, bypassed bits included. */
 uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value)

@@ -66,12 +66,12 @@ static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m);
 uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits);
 uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
 
-/* Estimated cost in 1/256 bit of coding bit with model m (for encoder decisions). */
-uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
-/* The same for mw_rc_encode_uint, and the model updates coding would make
- * (encoder decisions that simulate the coder). */
+/* Estimated cost in 1/256 bit of coding bit with model m, and the update
+ * coding it would make (encoder decisions that simulate the coder): inline
+ * below. The same for mw_rc_encode_uint: */
+static inline uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
+static inline void mw_bitmodel_learn(mw_bitmodel *m, int bit);
 uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value);
-void mw_bitmodel_learn(mw_bitmodel *m, int bit);
 void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value);
 
 /* ---- inline: a decision costs a few instructions, and the coefficient
@@ -108,6 +108,29 @@ static inline void mw_bitmodel_update(mw_bitmodel *m, uint32_t mask)
     m->slow = (uint16_t)(s >> 8);
     m->slow_frac = (uint8_t)s;
     m->count = (uint8_t)(c + (c < 255));
+}
+
+static inline void mw_bitmodel_learn(mw_bitmodel *m, int bit)
+{
+    mw_bitmodel_update(m, bit ? ~0u : 0u);
+}
+
+/* -log2((32768 + 256 i + 128) / 65536) in 1/256 bit (rangecoder.c). */
+extern const uint8_t mw_rc_cost_table[128];
+
+static inline uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
+{
+    uint32_t p = mw_bitmodel_p0(m);
+    if (bit)
+        p = (1u << MW_RC_PROB_BITS) - p;
+    /* p in [1, 65535]: whole bits until its top bit is bit 15, then the
+     * table for the next seven. */
+    uint32_t cost = 0;
+    while (p < 1u << (MW_RC_PROB_BITS - 1)) {
+        p <<= 1;
+        cost += 256;
+    }
+    return cost + mw_rc_cost_table[(p >> 8) & 127];
 }
 
 static inline uint8_t mw_rc_dec_byte(mw_rc_dec *d)

@@ -52,6 +52,8 @@ static int settings_for(const bench_config *c, const bench_input *in, mw_encoder
     s->total_frames = in->anim.num_frames;
     s->packet_bytes = (uint32_t)c->iparam;
     s->segment_frames = c->segment;
+    if (c->codec != &bench_codec_meshwave_paper)
+        s->effort = c->effort;
     fps_ratio(in->fps, &s->fps_num, &s->fps_den);
     return 0;
 }

@@ -82,8 +82,16 @@ typedef struct mw_encoder_settings {
     double step;              /* paper: quantiser step; 0 = derived from the threshold */
     uint32_t packet_bytes;    /* aim for packets of about this size; 0 = about 16 a segment,
                                  between 1400 bytes and 64 KiB */
-    uint32_t reserved[8];     /* zero; room for new settings without an ABI break */
+    uint32_t effort;          /* default profile, --rmse mode: 0 rounds each coefficient to
+                                 nearest (the default, fastest); 1 rounds it toward the
+                                 coder's prediction where that saves more bits than it costs
+                                 error (about 5% smaller at the same error, about half the
+                                 encoding speed) */
+    uint32_t reserved[7];     /* zero; room for new settings without an ABI break */
 } mw_encoder_settings;
+
+/* The highest mw_encoder_settings.effort. */
+#define MW_EFFORT_MAX 1
 
 /* Fills *s with the defaults of the default profile. */
 MW_API void mw_encoder_default_settings(mw_encoder_settings *s);
