@@ -84,6 +84,42 @@ static int cmp_edge(const void *x, const void *y)
     return a->opp < b->opp ? -1 : a->opp > b->opp;
 }
 
+/* Sorts edge records by (u, v, opp), as qsort with cmp_edge would: a
+ * counting sort on u (there are nv buckets) and then insertion sorts of
+ * the few records of each u. Linear, where qsort was most of the setup of
+ * a large mesh. MW_ENOMEM. */
+static int sort_edges(edge_rec *ed, size_t ne, size_t nv)
+{
+    size_t *start = calloc(nv + 2, sizeof(*start));
+    edge_rec *out = malloc((ne + 1) * sizeof(*out));
+    if (!start || !out) {
+        free(start);
+        free(out);
+        return MW_ENOMEM;
+    }
+    for (size_t i = 0; i < ne; i++)
+        start[ed[i].u + 2]++;
+    for (size_t u = 2; u < nv + 2; u++)
+        start[u] += start[u - 1];
+    for (size_t i = 0; i < ne; i++)
+        out[start[ed[i].u + 1]++] = ed[i];
+    /* start[u + 1] is now the end of bucket u, start[u] its beginning. */
+    for (size_t u = 0; u < nv; u++)
+        for (size_t i = start[u] + 1; i < start[u + 1]; i++) {
+            edge_rec x = out[i];
+            size_t j = i;
+            while (j > start[u] && cmp_edge(&out[j - 1], &x) > 0) {
+                out[j] = out[j - 1];
+                j--;
+            }
+            out[j] = x;
+        }
+    memcpy(ed, out, ne * sizeof(*ed));
+    free(out);
+    free(start);
+    return MW_OK;
+}
+
 static void stencils_free(stencils *st);
 static void work_release(mw_coeftables *tab);
 
@@ -127,7 +163,8 @@ int mw_coeftables_build(mw_coeftables **out, const mw_topology *t)
             ne++;
         }
     }
-    qsort(ed, ne, sizeof(*ed), cmp_edge);
+    if (sort_edges(ed, ne, nv) < 0)
+        goto fail;
     /* Two passes over the pairs of triangles sharing an edge: count, then
      * fill, keeping the first MAX_PGRAMS of each vertex in this order. */
     for (int pass = 0; pass < 2; pass++) {
