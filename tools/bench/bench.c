@@ -41,6 +41,7 @@
 
 static const bench_codec *const all_codecs[] = {
     &bench_codec_meshwave,
+    &bench_codec_meshwave_effort1,
     &bench_codec_meshwave_paper,
 #ifdef MWB_HAVE_ZSTD
     &bench_codec_zstd,
@@ -389,7 +390,7 @@ static void usage(FILE *f)
 "  --runs N              timed runs per configuration; the median counts (default 3)\n"
 "  --markdown FILE       write the report there instead of stdout\n"
 "  --json FILE           write every figure as JSON (tools/bench/plot_rd.py plots it)\n"
-"  --codecs LIST         a subset of meshwave,paper,zstd,meshopt,draco,zfp\n"
+"  --codecs LIST         a subset of meshwave,meshwave-effort1,paper,zstd,meshopt,draco,zfp\n"
 "  --rmse LIST           meshwave default-profile sweep (default\n"
 "                        1e-3,7e-4,5e-4,4e-4,3e-4,2.5e-4,2e-4,1.5e-4,1.2e-4,1e-4,7e-5,5e-5,3e-5,2e-5,1e-5)\n"
 "  --keep LIST           meshwave paper-profile sweep (default 0.1,0.01)\n"
@@ -398,7 +399,6 @@ static void usage(FILE *f)
 "  --zfp-tol LIST        ZFP tolerance / bbox diagonal (default 1e-2,3e-3,1e-3,3e-4,1e-4,3e-5,1e-5)\n"
 "  --packet-bytes N      meshwave packet size target (default: the library's)\n"
 "  --segment N           meshwave segment length in frames (default: the whole animation)\n"
-"  --effort LIST         meshwave default-profile efforts to run, e.g. 0,1 (default 0)\n"
 "  --zstd-level N        zstd level (default 19)\n"
 "  --zstd-level-large N  zstd level on inputs above --large-mib of float32 (default 9)\n"
 "  --large-mib M         (default 64)\n"
@@ -526,33 +526,26 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
             n++;                                                                     \
         }                                                                            \
     } while (0)
-        if (k == &bench_codec_meshwave || k == &bench_codec_meshwave_paper) {
+        if (k == &bench_codec_meshwave || k == &bench_codec_meshwave_effort1 ||
+            k == &bench_codec_meshwave_paper) {
             int paper = k == &bench_codec_meshwave_paper;
             int count = paper ? o->n_keep : o->n_rmse;
-            int efforts = paper || !o->n_effort ? 1 : o->n_effort;
-            for (int j = 0; j < efforts; j++)
-                for (int i = 0; i < count; i++) {
-                    uint32_t effort = paper || !o->n_effort ? 0 : o->effort[j];
-                    char extra[64] = "";
-                    if (effort)
-                        snprintf(extra, sizeof extra, ", effort %u", effort);
-                    if (o->packet_bytes)
-                        snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
-                                 ", %u B packets", o->packet_bytes);
-                    if (o->segment)
-                        snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
-                                 ", segments of %u", o->segment);
-                    size_t before = n;
-                    if (paper)
-                        ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity%s", o->keep[i],
-                            extra);
-                    else
-                        ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g%s", o->rmse[i], extra);
-                    if (n > before) {
-                        out[n - 1].segment = o->segment;
-                        out[n - 1].effort = effort;
-                    }
-                }
+            for (int i = 0; i < count; i++) {
+                char extra[64] = "";
+                if (o->packet_bytes)
+                    snprintf(extra, sizeof extra, ", %u B packets", o->packet_bytes);
+                if (o->segment)
+                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
+                             ", segments of %u", o->segment);
+                size_t before = n;
+                if (paper)
+                    ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity%s", o->keep[i],
+                        extra);
+                else
+                    ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g%s", o->rmse[i], extra);
+                if (n > before)
+                    out[n - 1].segment = o->segment;
+            }
         } else if (!strcmp(k->family, "zstd")) {
             ADD(0, in->zstd_level, "level %d", in->zstd_level);
         } else if (!strcmp(k->family, "meshopt")) {
@@ -795,19 +788,6 @@ int main(int argc, char **argv)
             if (parse_uint(v, 64, 1L << 26, &n))
                 BAD_VALUE();
             o.packet_bytes = (uint32_t)n;
-        } else if (!strcmp(a, "--effort")) {
-            NEED_VALUE();
-            o.n_effort = 0;
-            for (const char *p = v; *p && o.n_effort < 4;) {
-                char *end;
-                unsigned long x = strtoul(p, &end, 10);
-                if (end == p || x > MW_EFFORT_MAX || (*end && *end != ','))
-                    BAD_VALUE();
-                o.effort[o.n_effort++] = (uint32_t)x;
-                p = *end ? end + 1 : end;
-            }
-            if (!o.n_effort)
-                BAD_VALUE();
         } else if (!strcmp(a, "--segment")) {
             NEED_VALUE();
             if (parse_uint(v, 1, 65539, &n))

@@ -59,7 +59,6 @@ typedef struct bench_config {
     double param;           /* the swept value */
     int iparam;             /* a second, integer knob (zstd level, meshwave packet bytes) */
     uint32_t segment;       /* meshwave segment frames; 0 = the whole animation */
-    uint32_t effort;        /* meshwave default profile's effort */
 } bench_config;
 
 typedef void (*bench_frame_fn)(void *user, uint64_t frame, const float *xyz);
@@ -89,6 +88,7 @@ typedef struct bench_codec {
 /* Codec tables, in report order. Peers that were not built are absent. */
 extern const bench_codec bench_codec_meshwave;
 extern const bench_codec bench_codec_meshwave_paper;
+extern const bench_codec bench_codec_meshwave_effort1;
 #ifdef MWB_HAVE_ZSTD
 extern const bench_codec bench_codec_zstd;
 #endif
@@ -146,7 +146,6 @@ typedef struct bench_options {
     uint32_t cloth_frames, wave_vertices, wave_frames;
     uint32_t packet_bytes;      /* meshwave packet_bytes; 0 = the library's default */
     uint32_t segment;           /* meshwave segment frames; 0 = the whole animation */
-    uint32_t effort[4]; int n_effort; /* meshwave default profile's efforts (0) */
     const char *codecs;         /* NULL: all */
     double rmse[32]; int n_rmse;
     double keep[32]; int n_keep;

@@ -1,4 +1,5 @@
-/* meshwave itself, through its public API: the default and the paper profile. */
+/* meshwave itself, through its public API: the default profile (effort 0 and
+ * 1) and the paper profile. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -52,8 +53,8 @@ static int settings_for(const bench_config *c, const bench_input *in, mw_encoder
     s->total_frames = in->anim.num_frames;
     s->packet_bytes = (uint32_t)c->iparam;
     s->segment_frames = c->segment;
-    if (c->codec != &bench_codec_meshwave_paper)
-        s->effort = c->effort;
+    if (c->codec == &bench_codec_meshwave_effort1)
+        s->effort = 1;
     fps_ratio(in->fps, &s->fps_num, &s->fps_den);
     return 0;
 }
@@ -189,6 +190,12 @@ done:
 
 const bench_codec bench_codec_meshwave = {
     .name = "meshwave", .family = "meshwave",
+    .encode = mw_encode, .decode = mw_decode,
+};
+
+/* The default profile with the rate-distortion optimised quantiser. */
+const bench_codec bench_codec_meshwave_effort1 = {
+    .name = "meshwave-effort1", .family = "meshwave-effort1",
     .encode = mw_encode, .decode = mw_decode,
 };
 
