@@ -490,7 +490,7 @@ static int codec_selected(const bench_options *o, const bench_codec *k)
 
 static int check_codecs(const char *list)
 {
-    static const char *known[] = { "meshwave", "paper", "zstd", "meshopt", "draco", "zfp" };
+    static const char *known[] = { "meshwave", "meshwave-effort1", "paper", "zstd", "meshopt", "draco", "zfp" };
     for (const char *p = list; *p;) {
         size_t n = strcspn(p, ",");
         int ok = 0;
@@ -567,7 +567,7 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
 static double tightness(const bench_config *c)
 {
     const char *f = c->codec->family;
-    if (!strcmp(f, "meshwave") || !strcmp(f, "zfp"))
+    if (!strcmp(f, "meshwave") || !strcmp(f, "meshwave-effort1") || !strcmp(f, "zfp"))
         return -c->param;
     return c->param; /* paper: keep; meshopt, draco: bits */
 }
