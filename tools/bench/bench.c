@@ -490,7 +490,8 @@ static int codec_selected(const bench_options *o, const bench_codec *k)
 
 static int check_codecs(const char *list)
 {
-    static const char *known[] = { "meshwave", "meshwave-effort1", "paper", "zstd", "meshopt", "draco", "zfp" };
+    static const char *known[] = { "meshwave", "meshwave-effort1", "paper", "zstd",
+                                   "meshopt", "draco", "zfp" };
     for (const char *p = list; *p;) {
         size_t n = strcspn(p, ",");
         int ok = 0;
