@@ -65,8 +65,8 @@ struct mw_coeftables {
     /* Work buffers, kept from packet to packet so that coding one does not
      * fault in fresh pages: one residual and activity buffer per level
      * (only the level's previous node is looked back at) plus a spare. */
-    int64_t *res[MAX_LEVELS + 1];
-    uint32_t *act[MAX_LEVELS + 1];
+    int32_t *res[MAX_LEVELS + 1];
+    uint16_t *act[MAX_LEVELS + 1];
     int32_t *q;           /* the values of the node being decoded */
     int32_t *qtmp;        /* a node's values, for a block that makes them */
     size_t work_cap;      /* values each of them holds */
@@ -447,11 +447,11 @@ static inline void spatial3(const stencils *st, const int32_t *q, uint32_t r, in
 
 /* The neighbour part of the contexts of vertex r: twice the mean of
  * min(|e|, 2^16) over its earlier neighbours, per axis (act: this node's). */
-static inline void nbr_activity(const stencils *st, const uint32_t *act, uint32_t r, uint32_t out[3])
+static inline void nbr_activity(const stencils *st, const uint16_t *act, uint32_t r, uint32_t out[3])
 {
     uint32_t s0 = 0, s1 = 0, s2 = 0;
     for (uint32_t i = st->cstart[r]; i < st->cstart[r + 1]; i++) {
-        const uint32_t *v = act + 3 * (size_t)st->cpos[i];
+        const uint16_t *v = act + 3 * (size_t)st->cpos[i];
         s0 += v[0];
         s1 += v[1];
         s2 += v[2];
@@ -468,7 +468,7 @@ static inline void nbr_activity(const stencils *st, const uint32_t *act, uint32_
 #if MAG_CTX != 12
 #error "context() caps the bit length at 11"
 #endif
-static inline int context(uint32_t nbr, const uint32_t *act, const uint32_t *pact, size_t i, int axis)
+static inline int context(uint32_t nbr, const uint16_t *act, const uint16_t *pact, size_t i, int axis)
 {
     /* Bit lengths of 0..31; est >= 2^10 has 11 or more bits. */
     static const uint8_t len32[32] = {0, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4,
@@ -481,7 +481,14 @@ static inline int context(uint32_t nbr, const uint32_t *act, const uint32_t *pac
     return est >= 1024 ? MAG_CTX - 1 : est >= 32 ? 5 + len32[est >> 5] : len32[est];
 }
 
-#define ACT_MAX 65536u
+/* Activities are min(|e|, 2^16) in doc/format.md; they are held as 16 bits,
+ * capped at 2^16 - 1, which gives the same contexts: any term of an
+ * estimate that reaches the cap makes it at least 1024 (the neighbour part
+ * of one capped neighbour among at most 12 is (65535 * (65536 / 12)) >> 15
+ * = 10922), which is context 11 either way. Residuals are held as 32 bits:
+ * |q| < 2^28 and the spatial weights sum to less than 3.5 in magnitude, so
+ * |q - prediction| < 2^31. Half the memory traffic of the coders' loops. */
+#define ACT_MAX 65535u
 
 static int level_of(const mw_coefblock *b, uint32_t k)
 {
@@ -503,13 +510,13 @@ static int node_any(const int32_t *q, size_t per)
 }
 
 /* Spatial residuals of the nvr vertices of node values q. */
-static void spatial_residuals(const stencils *st, const int32_t *q, uint32_t nvr, int64_t *res)
+static void spatial_residuals(const stencils *st, const int32_t *q, uint32_t nvr, int32_t *res)
 {
     for (uint32_t r = 0; r < nvr; r++) {
         int64_t sp[3];
         spatial3(st, q, r, sp);
         for (int a = 0; a < 3; a++)
-            res[3 * (size_t)r + a] = q[3 * (size_t)r + a] - sp[a];
+            res[3 * (size_t)r + a] = (int32_t)(q[3 * (size_t)r + a] - sp[a]);
     }
 }
 
@@ -548,7 +555,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
         /* A zero node after a nonzero one still counts its pair (the fit
          * is pulled toward 0, as it should be). */
         if (prev >= 0) {
-            const int64_t *pres = tab->res[prev], *res = slot >= 0 ? tab->res[slot] : NULL;
+            const int32_t *pres = tab->res[prev], *res = slot >= 0 ? tab->res[slot] : NULL;
             for (size_t i = 0; i < per; i++) {
                 if (res)
                     sxy[l] += (double)res[i] * (double)pres[i];
@@ -580,22 +587,22 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
             mw_rc_encode_bypass(&rc, (uint32_t)(beta[l] + (1 << (BETA_BITS - 1))), BETA_BITS);
             beta_sent[l] = 1;
         }
-        int64_t *res = tab->res[slot];
-        uint32_t *act = tab->act[slot];
+        int32_t *res = tab->res[slot];
+        uint16_t *act = tab->act[slot];
         spatial_residuals(st, node_values(b, k, stride, tab->qtmp), b->nvr, res);
-        const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
-        const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
+        const int32_t *pres = prev >= 0 ? tab->res[prev] : NULL;
+        const uint16_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr; r++) {
             uint32_t na[3];
             nbr_activity(st, act, r, na);
             for (int a = 0; a < 3; a++) {
                 size_t i = 3 * (size_t)r + a;
-                int64_t tp = pres ? round_shift(beta[l] * pres[i], BETA_SHIFT) : 0;
+                int64_t tp = pres ? round_shift((int64_t)beta[l] * pres[i], BETA_SHIFT) : 0;
                 int64_t e = res[i] - tp;
                 int ctx = context(na[a], act, pact, i, a);
                 mw_rc_encode_bit(&rc, &m.zero[ctx], e != 0);
                 uint64_t mag = (uint64_t)(e < 0 ? -e : e);
-                act[i] = mag < ACT_MAX ? (uint32_t)mag : ACT_MAX;
+                act[i] = (uint16_t)(mag < ACT_MAX ? mag : ACT_MAX);
                 if (!e)
                     continue;
                 mw_rc_encode_bit(&rc, &m.sign[tp < 0 ? 0 : tp == 0 ? 1 : 2], e < 0);
@@ -643,10 +650,10 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
             beta[l] = (int)mw_rc_decode_bypass(&rc, BETA_BITS) - (1 << (BETA_BITS - 1));
             beta_sent[l] = 1;
         }
-        int64_t *res = tab->res[slot];
-        uint32_t *act = tab->act[slot];
-        const int64_t *pres = prev >= 0 ? tab->res[prev] : NULL;
-        const uint32_t *pact = prev >= 0 ? tab->act[prev] : NULL;
+        int32_t *res = tab->res[slot];
+        uint16_t *act = tab->act[slot];
+        const int32_t *pres = prev >= 0 ? tab->res[prev] : NULL;
+        const uint16_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         for (uint32_t r = 0; r < b->nvr && err == MW_OK; r++) {
             int64_t sp[3];
             uint32_t na[3];
@@ -654,7 +661,7 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
             nbr_activity(st, act, r, na);
             for (int a = 0; a < 3; a++) {
                 size_t i = 3 * (size_t)r + a;
-                int64_t tp = pres ? round_shift(beta[l] * pres[i], BETA_SHIFT) : 0;
+                int64_t tp = pres ? round_shift((int64_t)beta[l] * pres[i], BETA_SHIFT) : 0;
                 int ctx = context(na[a], act, pact, i, a);
                 int64_t e = 0;
                 uint32_t mag = 0;
@@ -664,14 +671,14 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
                     e = neg ? -(int64_t)mag - 1 : (int64_t)mag + 1;
                     mag++;
                 }
-                act[i] = mag < ACT_MAX ? mag : ACT_MAX;
+                act[i] = (uint16_t)(mag < ACT_MAX ? mag : ACT_MAX);
                 int64_t s = sp[a], v = s + tp + e;
                 if (v > MW_COEF_MAX || v < -MW_COEF_MAX) {
                     err = MW_ECORRUPT;
                     break;
                 }
                 q[i] = (int32_t)v;
-                res[i] = v - s;
+                res[i] = (int32_t)(v - s);
             }
             /* A damaged packet is noticed here at the latest, not after
              * decoding millions of zeros from nothing. */
@@ -700,8 +707,8 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
 struct mw_coefquant {
     stencils st;
     size_t per;
-    int64_t *res[MAX_LEVELS], *spare_res;   /* the level's previous node's residuals */
-    uint32_t *act[MAX_LEVELS], *spare_act;  /* and its min(|e|, ACT_MAX) */
+    int32_t *res[MAX_LEVELS], *spare_res;   /* the level's previous node's residuals */
+    uint16_t *act[MAX_LEVELS], *spare_act;  /* and its min(|e|, ACT_MAX) */
     int have[MAX_LEVELS];
     int zero[MAX_LEVELS];      /* the level's previous node is zero throughout */
     double energy[MAX_LEVELS]; /* sum of its residuals squared */
@@ -797,11 +804,11 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv
         cq->zero[l] = 1;
         return MW_OK;
     }
-    int64_t *res = cq->spare_res;
-    uint32_t *act = cq->spare_act;
+    int32_t *res = cq->spare_res;
+    uint16_t *act = cq->spare_act;
     int prev_nonzero = cq->have[l] && !cq->zero[l];
-    const int64_t *pres = prev_nonzero ? cq->res[l] : NULL;
-    const uint32_t *pact = prev_nonzero ? cq->act[l] : NULL;
+    const int32_t *pres = prev_nonzero ? cq->res[l] : NULL;
+    const uint16_t *pact = prev_nonzero ? cq->act[l] : NULL;
     coef_models *m = &cq->m[l];
     int beta = cq->beta[l];
     double lam = lambda / 256.0;
@@ -812,7 +819,7 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv
         nbr_activity(&cq->st, act, r, na);
         for (int a = 0; a < 3; a++) {
             size_t i = 3 * (size_t)r + a;
-            int64_t tp = pres ? round_shift(beta * pres[i], BETA_SHIFT) : 0;
+            int64_t tp = pres ? round_shift((int64_t)beta * pres[i], BETA_SHIFT) : 0;
             int64_t pred = sp[a] + tp;
             double v = x[i] * inv_step;
             if (v > MW_COEF_MAX) v = MW_COEF_MAX;
@@ -845,9 +852,9 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv
                 mw_bitmodel_learn(&m->sign[sctx], e < 0);
                 mw_uintmodel_learn(&m->mag[ctx], (uint32_t)(em - 1));
             }
-            act[i] = em < ACT_MAX ? (uint32_t)em : ACT_MAX;
+            act[i] = (uint16_t)(em < ACT_MAX ? em : ACT_MAX);
             q[i] = (int32_t)qv;
-            res[i] = qv - sp[a];
+            res[i] = (int32_t)(qv - sp[a]);
         }
     }
     double energy = 0;
