@@ -548,6 +548,33 @@ static int store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, ui
     return MW_OK;
 }
 
+/* Marks vertex positions [r0, r1) received in a node's bitmap, counting
+ * those that were not: bit by bit at the ends, a byte at a time between. */
+static void mark_received(uint8_t *mask, uint32_t *received, uint32_t r0, uint32_t r1)
+{
+    uint32_t r = r0;
+    for (; r < r1 && (r & 7); r++)
+        if (!(mask[r >> 3] & (1u << (r & 7)))) {
+            mask[r >> 3] |= (uint8_t)(1u << (r & 7));
+            (*received)++;
+        }
+    for (; r + 8 <= r1; r += 8) {
+        uint8_t m = mask[r >> 3];
+        if (m != 0xFF) {
+            unsigned set = 0;
+            for (uint8_t x = m; x; x &= (uint8_t)(x - 1))
+                set++;
+            *received += 8 - set;
+            mask[r >> 3] = 0xFF;
+        }
+    }
+    for (; r < r1; r++)
+        if (!(mask[r >> 3] & (1u << (r & 7)))) {
+            mask[r >> 3] |= (uint8_t)(1u << (r & 7));
+            (*received)++;
+        }
+}
+
 /* What take_nodes' sink needs to store the nodes of one packet. */
 typedef struct node_sink {
     mw_decoder *d;
@@ -579,11 +606,7 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
         if (err < 0)
             return err;
     }
-    for (uint32_t r = p->vtx_first; r < p->vtx_first + p->vtx_count; r++)
-        if (!(g->vmask[i][r >> 3] & (1u << (r & 7)))) {
-            g->vmask[i][r >> 3] |= (uint8_t)(1u << (r & 7));
-            g->received[i]++;
-        }
+    mark_received(g->vmask[i], &g->received[i], p->vtx_first, p->vtx_first + p->vtx_count);
     return MW_OK;
 }
 
