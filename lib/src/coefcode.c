@@ -62,6 +62,8 @@ struct mw_coeftables {
     uint32_t *pg;         /* 3 per triple */
     stencils cache[STENCIL_CACHE];
     unsigned cache_next;
+    stencils full;        /* of all vertices, once a part was asked for */
+    uint32_t *lowref;     /* per position: the lowest position its stencil uses */
     /* Work buffers, kept from packet to packet so that coding one does not
      * fault in fresh pages: one residual and activity buffer per level
      * (only the level's previous node is looked back at) plus a spare. */
@@ -129,6 +131,8 @@ void mw_coeftables_free(mw_coeftables **tab)
         return;
     for (unsigned i = 0; i < STENCIL_CACHE; i++)
         stencils_free(&(*tab)->cache[i]);
+    stencils_free(&(*tab)->full);
+    free((*tab)->lowref);
     work_release(*tab);
     free((*tab)->pg_start);
     free((*tab)->pg);
@@ -194,6 +198,18 @@ int mw_coeftables_build(mw_coeftables **out, const mw_topology *t)
             for (size_t p = 0; p < nv; p++)
                 tab->pg_start[p + 1] = tab->pg_start[p] + cnt[p];
     }
+    /* The lowest position each vertex's stencil can reach: a vertex range
+     * that starts at or below it sees the whole stencil (stencils_build). */
+    if (!(tab->lowref = malloc((nv + 1) * sizeof(*tab->lowref))))
+        goto fail;
+    for (size_t p = 0; p < nv; p++) {
+        uint32_t low = (uint32_t)p;
+        for (uint32_t i = t->nbr_start[p]; i < t->nbr_start[p + 1]; i++)
+            low = t->nbr[i] < low ? t->nbr[i] : low;
+        for (uint32_t i = 3 * tab->pg_start[p]; i < 3 * tab->pg_start[p + 1]; i++)
+            low = tab->pg[i] < low ? tab->pg[i] : low;
+        tab->lowref[p] = low;
+    }
     free(ed);
     free(cnt);
     *out = tab;
@@ -239,8 +255,12 @@ static void *trim(void *p, size_t bytes)
     return q ? q : p;
 }
 
+/* Builds the stencils of vertex range [r0, r0 + nvr). With full (the
+ * stencils of every vertex), a vertex whose stencil lies wholly inside the
+ * range (lowref >= r0) copies its entries from there, shifted: the same
+ * entries its own computation would give, for a fraction of the work. */
 static int stencils_build(stencils *st, const mw_topology *t, const mw_coeftables *tab,
-                          uint32_t r0, uint32_t nvr)
+                          uint32_t r0, uint32_t nvr, const stencils *full)
 {
     memset(st, 0, sizeof(*st));
     st->start = malloc(((size_t)nvr + 1) * sizeof(*st->start));
@@ -258,6 +278,16 @@ static int stencils_build(stencils *st, const mw_topology *t, const mw_coeftable
         uint32_t p = r0 + r;
         st->start[r] = (uint32_t)n;
         st->cstart[r] = (uint32_t)nc;
+        if (full && tab->lowref[p] >= r0) {
+            for (uint32_t i = full->start[p]; i < full->start[p + 1]; i++) {
+                st->pos[n] = full->pos[i] - r0;
+                st->w[n++] = full->w[i];
+            }
+            for (uint32_t i = full->cstart[p]; i < full->cstart[p + 1]; i++)
+                st->cpos[nc++] = full->cpos[i] - r0;
+            st->crecip[r] = full->crecip[p];
+            continue;
+        }
         uint32_t nm = 0, np = 0;
         for (uint32_t i = t->nbr_start[p]; i < t->nbr_start[p + 1]; i++)
             if (t->nbr[i] >= r0 && nc - st->cstart[r] < MAX_NBRS) {
@@ -318,10 +348,16 @@ static const stencils *get_stencils(mw_coeftables *tab, const mw_topology *t, ui
     for (unsigned i = 0; i < STENCIL_CACHE; i++)
         if (tab->cache[i].start && tab->cache[i].r0 == r0 && tab->cache[i].nvr == nvr)
             return &tab->cache[i];
+    /* A part of the vertices is built from the stencils of all of them,
+     * kept apart from the cache for that. */
+    if (nvr < t->nv && !tab->full.start && stencils_build(&tab->full, t, tab, 0, t->nv, NULL) < 0)
+        return NULL;
+    if (nvr == t->nv && tab->full.start)
+        return &tab->full;
     stencils *st = &tab->cache[tab->cache_next];
     tab->cache_next = (tab->cache_next + 1) % STENCIL_CACHE;
     stencils_free(st);
-    return stencils_build(st, t, tab, r0, nvr) < 0 ? NULL : st;
+    return stencils_build(st, t, tab, r0, nvr, nvr < t->nv ? &tab->full : NULL) < 0 ? NULL : st;
 }
 
 /* Makes every work buffer hold at least per values. */
@@ -726,7 +762,7 @@ int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeft
     mw_coefquant *cq = calloc(1, sizeof(*cq));
     if (!cq)
         return MW_ENOMEM;
-    if (stencils_build(&cq->st, t, tab, 0, t->nv) < 0) {
+    if (stencils_build(&cq->st, t, tab, 0, t->nv, NULL) < 0) {
         free(cq);
         return MW_ENOMEM;
     }
