@@ -337,6 +337,21 @@ static double block_sse(const mw_encoder *e, const double *err, size_t nb, doubl
     return sse;
 }
 
+/* Channels sampled by the exact checks: every stride-th, within the budget;
+ * no more than a few million coefficients kept for the predictive passes. */
+static size_t exact_stride(const mw_encoder *e, size_t max_values)
+{
+    const mw_layout *L = &e->layout;
+    double per_channel = (double)L->count + (double)L->frame_start[L->n];
+    size_t want_channels = (size_t)(EXACT_BUDGET / per_channel) + 1;
+    if (max_values && L->count && want_channels > max_values / L->count)
+        want_channels = max_values / L->count + 1;
+    size_t stride = e->nch > want_channels ? (e->nch + want_channels - 1) / want_channels : 1;
+    if (stride > 1 && stride % 3 == 0)
+        stride++;
+    return stride;
+}
+
 /* The exact RMS vertex error that quantising with base would give, on a
  * sample of the channels: each channel's error signal is synthesised frame
  * by frame from its coefficients' rounding errors, through the inverse
@@ -347,11 +362,7 @@ static double exact_rmse(const mw_encoder *e, double base, double threshold)
 {
     const mw_layout *L = &e->layout;
     /* All channels when that is cheap, else a sample within a fixed budget. */
-    double per_channel = (double)L->count + (double)L->frame_start[L->n];
-    size_t want_channels = (size_t)(EXACT_BUDGET / per_channel) + 1;
-    size_t stride = e->nch > want_channels ? (e->nch + want_channels - 1) / want_channels : 1;
-    if (stride > 1 && stride % 3 == 0)
-        stride++;
+    size_t stride = exact_stride(e, 0);
     size_t sampled = (e->nch + stride - 1) / stride, n = L->n;
     double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
     double *sq = malloc(n * EXACT_BLOCK * sizeof(*sq));
@@ -382,20 +393,6 @@ static double exact_rmse(const mw_encoder *e, double base, double threshold)
     return sqrt(total / ((double)e->topo.nv * L->n));
 }
 
-/* Channels sampled by the exact checks: every stride-th, within the budget;
- * no more than a few million coefficients kept for the predictive passes. */
-static size_t exact_stride(const mw_encoder *e, size_t max_values)
-{
-    const mw_layout *L = &e->layout;
-    double per_channel = (double)L->count + (double)L->frame_start[L->n];
-    size_t want_channels = (size_t)(EXACT_BUDGET / per_channel) + 1;
-    if (max_values && L->count && want_channels > max_values / L->count)
-        want_channels = max_values / L->count + 1;
-    size_t stride = e->nch > want_channels ? (e->nch + want_channels - 1) / want_channels : 1;
-    if (stride > 1 && stride % 3 == 0)
-        stride++;
-    return stride;
-}
 
 /* One pass of the predictive quantiser at base over vertex positions
  * 0 .. nvr - 1: the exact RMS vertex error on the channels every
