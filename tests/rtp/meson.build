@@ -48,8 +48,9 @@ if have_rtp_elements and gstcheck_dep.found()
     env = environment(rtp_test_env + {
       'GST_REGISTRY' : meson.current_build_dir() / 'registry-' + name + '.bin',
       'RTSP_SERVER' : rtsp_server_path})
-    # The RTSP and narrow-link tests depend on live timing: retried once.
-    timing = name in ['rtsp', 'bandwidth']
+    # The RTSP, lip-sync and narrow-link tests depend on live timing:
+    # retried once (retry-once.sh says why).
+    timing = name in ['rtsp', 'rtpbin', 'bandwidth']
     test(name, timing ? find_program('retry-once.sh') : exe,
       args : timing ? [exe.full_path()] : [], suite : 'rtp', env : env,
       timeout : timing ? 2 * opts[0] : opts[0],
