@@ -38,8 +38,9 @@
 #define BATCH_FRAMES 8
 #define BATCH_BYTES ((size_t)16 << 20)
 
-/* out += w * c over one block (see choose_axpy). */
-typedef void (*axpy_fn)(float *restrict out, const float *restrict c, float w);
+/* out (= base, when set) += w * c over one block (see choose_axpy). */
+typedef void (*axpy_fn)(float *restrict out, const float *restrict base, const float *restrict c,
+                        float w);
 static axpy_fn choose_axpy(void);
 
 typedef struct dseg {
@@ -711,34 +712,40 @@ uint64_t mw_decoder_frames_known(const mw_decoder *d)
     return known > d->complete ? known : d->complete;
 }
 
-/* out += w * c over a block: the decoder's hot loop. A constant count and
- * restrict let the compiler vectorise it, even at -O2, with no alias
- * checks and no remainder loop. The portable version uses what the target
- * baseline has (SSE2 on x86-64); on x86-64 an AVX2 or AVX-512 twin of the
- * same loop is picked at run time. All multiply, round, then add, round (no
- * fused multiply-add: neither target enables FMA), so they agree to the bit,
- * which tests/test_stream checks by decoding with MESHWAVE_SIMD=0 too. */
-static void axpy_block_portable(float *restrict out, const float *restrict c, float w)
-{
-    for (size_t i = 0; i < BLOCK_VALUES; i++)
-        out[i] += w * c[i];
-}
+/* out += w * c over a block, or out = base + w * c when base is set (the
+ * first term of a sum, which saves copying the key first): the decoder's
+ * hot loop. A constant count and restrict let the compiler vectorise it,
+ * even at -O2, with no alias checks and no remainder loop. The portable
+ * version uses what the target baseline has (SSE2 on x86-64); on x86-64 an
+ * AVX2 or AVX-512 twin of the same loop is picked at run time. All
+ * multiply, round, then add, round (no fused multiply-add: neither target
+ * enables FMA), so they agree to the bit, which tests/test_stream checks by
+ * decoding with MESHWAVE_SIMD=0 too. */
+#define BLOCK_MADD_BODY                                                              \
+    {                                                                                \
+        if (base)                                                                    \
+            for (size_t i = 0; i < BLOCK_VALUES; i++)                                \
+                out[i] = base[i] + w * c[i];                                         \
+        else                                                                         \
+            for (size_t i = 0; i < BLOCK_VALUES; i++)                                \
+                out[i] += w * c[i];                                                  \
+    }
+
+static void axpy_block_portable(float *restrict out, const float *restrict base,
+                                const float *restrict c, float w)
+BLOCK_MADD_BODY
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #define HAVE_AVX2_TWIN 1
 __attribute__((target("avx2"))) static void axpy_block_avx2(float *restrict out,
+                                                            const float *restrict base,
                                                             const float *restrict c, float w)
-{
-    for (size_t i = 0; i < BLOCK_VALUES; i++)
-        out[i] += w * c[i];
-}
+BLOCK_MADD_BODY
 
 __attribute__((target("avx512f"))) static void axpy_block_avx512(float *restrict out,
+                                                                const float *restrict base,
                                                                 const float *restrict c, float w)
-{
-    for (size_t i = 0; i < BLOCK_VALUES; i++)
-        out[i] += w * c[i];
-}
+BLOCK_MADD_BODY
 #endif
 
 /* MESHWAVE_SIMD=0 in the environment forces the portable loop. */
@@ -772,15 +779,25 @@ static void add_samples(const mw_decoder *d, const dseg *g, uint32_t t, uint32_t
         size_t cnt = d->nch - off < BLOCK_VALUES ? d->nch - off : BLOCK_VALUES;
         for (uint32_t f = 0; f < F; f++) {
             float *o = out + f * stride + off;
-            if (base)
-                memcpy(o, base + off, cnt * sizeof(float));
-            else
-                memset(o, 0, cnt * sizeof(float));
+            /* A whole block of the key is added with the first term; the
+             * key has no room past its last value, so a partial last block
+             * (and a zero base) is copied first instead. */
+            const float *first = base && cnt == BLOCK_VALUES ? base + off : NULL;
+            if (!first) {
+                if (base)
+                    memcpy(o, base + off, cnt * sizeof(float));
+                else
+                    memset(o, 0, cnt * sizeof(float));
+            }
             for (uint32_t k = L->frame_start[t + f]; k < L->frame_start[t + f + 1]; k++) {
                 float **blocks = g->coef[L->terms[k].node];
-                if (blocks && blocks[b])
-                    d->axpy(o, blocks[b], L->terms[k].weight);
+                if (blocks && blocks[b]) {
+                    d->axpy(o, first, blocks[b], L->terms[k].weight);
+                    first = NULL;
+                }
             }
+            if (first)
+                memcpy(o, first, cnt * sizeof(float));
         }
     }
 }
