@@ -140,3 +140,29 @@ gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles, gint fps_n,
       "triangles", G_TYPE_INT, (gint) num_triangles,
       "framerate", GST_TYPE_FRACTION, fps_n, fps_d, NULL);
 }
+
+gboolean
+gst_meshwave_src_wants_mwv (GstPad * srcpad)
+{
+  GstCaps *peer = gst_pad_peer_query_caps (srcpad, NULL);
+  gboolean mwv = FALSE;
+
+  if (peer == NULL || gst_caps_is_any (peer)) {
+    mwv = TRUE;
+  } else {
+    GstCaps *templ = gst_pad_get_pad_template_caps (srcpad);
+    GstCaps *common = gst_caps_intersect (peer, templ);
+
+    if (!gst_caps_is_empty (common)) {
+      const GstStructure *s = gst_caps_get_structure (common, 0);
+      const gchar *str = gst_structure_get_string (s, "stream-format");
+
+      mwv = str != NULL && strcmp (str, "mwv") == 0;
+    }
+    gst_caps_unref (common);
+    gst_caps_unref (templ);
+  }
+  if (peer)
+    gst_caps_unref (peer);
+  return mwv;
+}

@@ -60,6 +60,11 @@ gboolean gst_mesh_caps_parse (const GstCaps * caps, guint * num_vertices,
 GstCaps *gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles,
     gint fps_n, gint fps_d);
 
+/* The stream-format a model/x-meshwave source pad should produce: TRUE for
+ * "mwv" when downstream takes anything (a file) or asks for it, FALSE for
+ * "packet" when it asks for that or does not say. */
+gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
+
 G_END_DECLS
 
 #endif

@@ -274,35 +274,6 @@ frame_time (gint fps_n, gint fps_d, guint64 frame)
   return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
 }
 
-/* "mwv" when downstream takes anything (a file), else what it asks for,
- * "packet" when it does not say. */
-static OutFormat
-choose_out_format (GstPad * srcpad)
-{
-  GstCaps *peer = gst_pad_peer_query_caps (srcpad, NULL);
-  OutFormat fmt = OUT_PACKET;
-
-  if (peer == NULL || gst_caps_is_any (peer)) {
-    fmt = OUT_MWV;
-  } else {
-    GstCaps *templ = gst_pad_get_pad_template_caps (srcpad);
-    GstCaps *common = gst_caps_intersect (peer, templ);
-
-    if (!gst_caps_is_empty (common)) {
-      const GstStructure *s = gst_caps_get_structure (common, 0);
-      const gchar *str = gst_structure_get_string (s, "stream-format");
-
-      if (str != NULL && strcmp (str, "mwv") == 0)
-        fmt = OUT_MWV;
-    }
-    gst_caps_unref (common);
-    gst_caps_unref (templ);
-  }
-  if (peer)
-    gst_caps_unref (peer);
-  return fmt;
-}
-
 /* Frames per tree, for the latency: the segment, or the whole animation. */
 static guint64
 tree_frames (GstMeshwaveEnc * self, guint segment)
@@ -470,7 +441,8 @@ gst_meshwave_enc_send_src_caps (GstMeshwaveEnc * self)
 
   if (!self->src_caps_pending)
     return TRUE;
-  self->out_format = choose_out_format (self->srcpad);
+  self->out_format =
+      gst_meshwave_src_wants_mwv (self->srcpad) ? OUT_MWV : OUT_PACKET;
   caps = gst_caps_new_simple (GST_MESHWAVE_MEDIA_TYPE,
       "vertices", G_TYPE_INT, (gint) self->num_vertices,
       "triangles", G_TYPE_INT, (gint) self->num_triangles,

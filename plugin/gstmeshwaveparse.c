@@ -125,35 +125,6 @@ frame_time (GstMeshwaveParse * self, guint64 frame)
       self->fps_n);
 }
 
-/* "mwv" when downstream takes anything (a file), else what it asks for,
- * "packet" when it does not say. */
-static OutFormat
-choose_out_format (GstPad * srcpad)
-{
-  GstCaps *peer = gst_pad_peer_query_caps (srcpad, NULL);
-  OutFormat fmt = OUT_PACKET;
-
-  if (peer == NULL || gst_caps_is_any (peer)) {
-    fmt = OUT_MWV;
-  } else {
-    GstCaps *templ = gst_pad_get_pad_template_caps (srcpad);
-    GstCaps *common = gst_caps_intersect (peer, templ);
-
-    if (!gst_caps_is_empty (common)) {
-      const GstStructure *s = gst_caps_get_structure (common, 0);
-      const gchar *str = gst_structure_get_string (s, "stream-format");
-
-      if (str != NULL && strcmp (str, "mwv") == 0)
-        fmt = OUT_MWV;
-    }
-    gst_caps_unref (common);
-    gst_caps_unref (templ);
-  }
-  if (peer)
-    gst_caps_unref (peer);
-  return fmt;
-}
-
 static void
 gst_meshwave_parse_reset (GstMeshwaveParse * self)
 {
@@ -256,7 +227,8 @@ take_header (GstMeshwaveParse * self, const guint8 * payload, gsize size)
   self->total_frames = info.total_frames;
   self->segment_frames = info.segment_frames;
 
-  self->out_format = choose_out_format (GST_BASE_PARSE_SRC_PAD (self));
+  self->out_format = gst_meshwave_src_wants_mwv (GST_BASE_PARSE_SRC_PAD (self)) ?
+      OUT_MWV : OUT_PACKET;
   caps = gst_caps_new_simple (GST_MESHWAVE_MEDIA_TYPE,
       "vertices", G_TYPE_INT, (gint) self->num_vertices,
       "triangles", G_TYPE_INT, (gint) self->num_triangles,
