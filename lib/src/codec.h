@@ -203,7 +203,8 @@ int mw_coef_read(const uint8_t *data, size_t size, mw_profile profile, const mw_
  * over the passes since the last refit (zero before any), else it keeps
  * them, so that two passes alike quantise alike. */
 typedef struct mw_coefquant mw_coefquant;
-int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeftables *tab);
+/* Uses tab's stencils of the whole range: tab must outlive it. */
+int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, mw_coeftables *tab);
 void mw_coefquant_destroy(mw_coefquant **cq); /* takes NULL; clears *cq */
 void mw_coefquant_start(mw_coefquant *cq, int refit);
 /* x: the node's coefficients of vertex positions 0 .. nvr - 1 (nvr <= V;

@@ -62,7 +62,7 @@ struct mw_coeftables {
     uint32_t *pg;         /* 3 per triple */
     stencils cache[STENCIL_CACHE];
     unsigned cache_next;
-    stencils full;        /* of all vertices, once a part was asked for */
+    stencils full;        /* of all vertices */
     uint32_t *lowref;     /* per position: the lowest position its stencil uses */
     /* Work buffers, kept from packet to packet so that coding one does not
      * fault in fresh pages: one residual and activity buffer per level
@@ -345,19 +345,30 @@ static int stencils_build(stencils *st, const mw_topology *t, const mw_coeftable
 static const stencils *get_stencils(mw_coeftables *tab, const mw_topology *t, uint32_t r0,
                                     uint32_t nvr)
 {
+    /* The whole range is kept apart: parts are built from it. */
+    if (!tab->full.start && stencils_build(&tab->full, t, tab, 0, t->nv, NULL) < 0)
+        return NULL;
+    if (r0 == 0 && nvr == t->nv)
+        return &tab->full;
     for (unsigned i = 0; i < STENCIL_CACHE; i++)
         if (tab->cache[i].start && tab->cache[i].r0 == r0 && tab->cache[i].nvr == nvr)
             return &tab->cache[i];
-    /* A part of the vertices is built from the stencils of all of them,
-     * kept apart from the cache for that. */
-    if (nvr < t->nv && !tab->full.start && stencils_build(&tab->full, t, tab, 0, t->nv, NULL) < 0)
-        return NULL;
-    if (nvr == t->nv && tab->full.start)
-        return &tab->full;
+    /* The parts held cover at most two meshes' worth of vertices: room for
+     * the chunks a stream splits its nodes into, and a bound on what
+     * packets naming ranges at random can make a decoder hold. The oldest
+     * go first. */
+    uint64_t held = nvr;
+    for (unsigned i = 0; i < STENCIL_CACHE; i++)
+        held += tab->cache[i].start ? tab->cache[i].nvr : 0;
+    for (unsigned n = 0; n < STENCIL_CACHE && held > 2 * (uint64_t)t->nv; n++) {
+        stencils *old = &tab->cache[(tab->cache_next + n) % STENCIL_CACHE];
+        held -= old->start ? old->nvr : 0;
+        stencils_free(old);
+    }
     stencils *st = &tab->cache[tab->cache_next];
     tab->cache_next = (tab->cache_next + 1) % STENCIL_CACHE;
     stencils_free(st);
-    return stencils_build(st, t, tab, r0, nvr, nvr < t->nv ? &tab->full : NULL) < 0 ? NULL : st;
+    return stencils_build(st, t, tab, r0, nvr, &tab->full) < 0 ? NULL : st;
 }
 
 /* Makes every work buffer hold at least per values. */
@@ -741,7 +752,7 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
  * the whole vertex range and segment; packets that cut either predict and
  * price a little differently, which only costs a little of the gain. */
 struct mw_coefquant {
-    stencils st;
+    const stencils *st;   /* the whole range's, which the tables keep */
     size_t per;
     int32_t *res[MAX_LEVELS], *spare_res;   /* the level's previous node's residuals */
     uint16_t *act[MAX_LEVELS], *spare_act;  /* and its min(|e|, ACT_MAX) */
@@ -756,13 +767,13 @@ struct mw_coefquant {
     coef_models m[MAX_LEVELS];
 };
 
-int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, const mw_coeftables *tab)
+int mw_coefquant_create(mw_coefquant **out, const mw_topology *t, mw_coeftables *tab)
 {
     *out = NULL;
     mw_coefquant *cq = calloc(1, sizeof(*cq));
     if (!cq)
         return MW_ENOMEM;
-    if (stencils_build(&cq->st, t, tab, 0, t->nv, NULL) < 0) {
+    if (!(cq->st = get_stencils(tab, t, 0, t->nv))) {
         free(cq);
         return MW_ENOMEM;
     }
@@ -776,7 +787,6 @@ void mw_coefquant_destroy(mw_coefquant **pcq)
     if (!pcq || !*pcq)
         return;
     mw_coefquant *cq = *pcq;
-    stencils_free(&cq->st);
     for (int l = 0; l < MAX_LEVELS; l++) {
         free(cq->res[l]);
         free(cq->act[l]);
@@ -851,8 +861,8 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv
     for (uint32_t r = 0; r < per / 3; r++) {
         int64_t sp[3];
         uint32_t na[3];
-        spatial3(&cq->st, q, r, sp);
-        nbr_activity(&cq->st, act, r, na);
+        spatial3(cq->st, q, r, sp);
+        nbr_activity(cq->st, act, r, na);
         for (int a = 0; a < 3; a++) {
             size_t i = 3 * (size_t)r + a;
             int64_t tp = pres ? round_shift((int64_t)beta * pres[i], BETA_SHIFT) : 0;

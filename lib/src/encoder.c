@@ -120,8 +120,8 @@ void mw_encoder_close(mw_encoder **penc)
         return;
     mw_encoder *e = *penc;
     mw_topology_free(&e->topo);
+    mw_coefquant_destroy(&e->cq); /* before the tables whose stencils it uses */
     mw_coeftables_free(&e->ctab);
-    mw_coefquant_destroy(&e->cq);
     free(e->buf);
     free(e->key);
     free(e->scratch_frame);
