@@ -398,7 +398,8 @@ static void usage(FILE *f)
 "  --draco-q LIST        Draco quantisation bits (default 8..16)\n"
 "  --zfp-tol LIST        ZFP tolerance / bbox diagonal (default 1e-2,3e-3,1e-3,3e-4,1e-4,3e-5,1e-5)\n"
 "  --packet-bytes N      meshwave packet size target (default: the library's)\n"
-"  --segment N           meshwave segment length in frames (default: the whole animation)\n"
+"  --segment N           meshwave segment length in frames, at least 2 (default: the whole\n"
+"                        animation)\n"
 "  --zstd-level N        zstd level (default 19)\n"
 "  --zstd-level-large N  zstd level on inputs above --large-mib of float32 (default 9)\n"
 "  --large-mib M         (default 64)\n"
@@ -791,7 +792,7 @@ int main(int argc, char **argv)
             o.packet_bytes = (uint32_t)n;
         } else if (!strcmp(a, "--segment")) {
             NEED_VALUE();
-            if (parse_uint(v, 1, 65539, &n))
+            if (parse_uint(v, 2, 65539, &n))
                 BAD_VALUE();
             o.segment = (uint32_t)n;
         } else if (!strcmp(a, "--startup")) {
