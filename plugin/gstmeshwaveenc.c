@@ -195,7 +195,8 @@ enum
   PROP_ORDER,
   PROP_SEGMENT,
   PROP_PACKET_SIZE,
-  PROP_EFFORT
+  PROP_EFFORT,
+  PROP_LEVELS
 };
 
 typedef enum
@@ -230,6 +231,7 @@ struct _GstMeshwaveEnc
   guint segment;
   guint packet_size;
   guint effort;
+  guint levels;
 
   /* negotiated input, with the stream lock (object lock for the rate,
    * which the latency query reads) */
@@ -366,6 +368,7 @@ fill_settings (GstMeshwaveEnc * self, mw_encoder_settings * s)
   s->segment_frames = self->segment;
   s->packet_bytes = self->packet_size;
   s->effort = self->effort;
+  s->levels = self->levels;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -846,6 +849,9 @@ gst_meshwave_enc_set_property (GObject * object, guint prop_id,
     case PROP_EFFORT:
       self->effort = g_value_get_uint (value);
       break;
+    case PROP_LEVELS:
+      self->levels = g_value_get_uint (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -893,6 +899,9 @@ gst_meshwave_enc_get_property (GObject * object, guint prop_id,
       break;
     case PROP_EFFORT:
       g_value_set_uint (value, self->effort);
+      break;
+    case PROP_LEVELS:
+      g_value_set_uint (value, self->levels);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -1040,6 +1049,21 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
           "0: round coefficients to nearest (fastest); 1: trade error for "
           "bits value by value (about 5% smaller, half the speed)", 0,
           MW_EFFORT_MAX, 0, flags));
+  /**
+   * GstMeshwaveEnc:levels:
+   *
+   * Wavelet levels of each segment's transform. A node's support spans
+   * about 2^(levels + 2) frames, and a frame is complete once every node
+   * reaching it has arrived, so fewer levels let a receiver play sooner
+   * after the bytes arrive. 0 takes the profile's: 2 for the default
+   * profile (the smallest at equal error on our test data, doc/results.md),
+   * all 16 for the paper profile, as published.
+   */
+  g_object_class_install_property (gobject_class, PROP_LEVELS,
+      g_param_spec_uint ("levels", "Levels",
+          "Wavelet levels per segment (0 = the profile's: default 2, paper "
+          "16, all); fewer make frames complete sooner", 0, MW_MAX_LEVELS, 0,
+          flags));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

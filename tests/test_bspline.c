@@ -203,13 +203,13 @@ static void test_sizes(void)
     CHECK(mw_bspline_level_for(((size_t)1 << 20) + 4) == -1);
 
     mw_bspline *b = (mw_bspline *)&b;
-    CHECK(mw_bspline_create(&b, -1) < 0 && b == NULL);
-    CHECK(mw_bspline_create(&b, MW_BSPLINE_MAX_LEVEL + 1) < 0 && b == NULL);
-    CHECK(mw_bspline_create(NULL, 3) < 0);
+    CHECK(mw_bspline_create(&b, -1, 0) < 0 && b == NULL);
+    CHECK(mw_bspline_create(&b, MW_BSPLINE_MAX_LEVEL + 1, 0) < 0 && b == NULL);
+    CHECK(mw_bspline_create(NULL, 3, 0) < 0);
     mw_bspline_destroy(&b);
     mw_bspline_destroy(NULL);
     CHECK(mw_bspline_levels(NULL) < 0);
-    CHECK(mw_bspline_create(&b, 0) == 0 && mw_bspline_levels(b) == 0);
+    CHECK(mw_bspline_create(&b, 0, 0) == 0 && mw_bspline_levels(b) == 0);
     double x[4] = { 1, 2, 3, 4 }, s[4];
     mw_bspline_analyze(b, x, 1, 1, s);
     CHECK(x[0] == 1 && x[1] == 2 && x[2] == 3 && x[3] == 4);
@@ -459,9 +459,10 @@ static void test_wavelets(void)
 static void test_reconstruction(void)
 {
     static const size_t chans[] = { 1, 5, 64, 70 };
-    for (int J = 0; J <= 12; J++) {
+    for (int J = 0; J <= 12; J++)
+      for (int j0 = 0; j0 <= J; j0 = j0 < J - 2 ? J - 2 : j0 + 1) {
         mw_bspline *b = NULL;
-        CHECK(mw_bspline_create(&b, J) == 0);
+        CHECK(mw_bspline_create(&b, J, j0) == 0);
         if (!b)
             continue;
         size_t m = mw_bspline_length(J);
@@ -482,7 +483,8 @@ static void test_reconstruction(void)
                     pad = fmax(pad, fabs(x[i] - 12345.0));
                 }
             }
-            CHECKF(err <= 1e-12 * big, "J=%d nch=%zu analyze+synthesize error %g", J, nch, err);
+            CHECKF(err <= 1e-12 * big, "J=%d j0=%d nch=%zu analyze+synthesize error %g", J, j0,
+                   nch, err);
             CHECK(pad == 0.0);
 
             /* Coefficients -> signal -> coefficients. */
@@ -495,7 +497,8 @@ static void test_reconstruction(void)
             for (size_t i = 0; i < m * stride; i++)
                 if (i % stride < nch)
                     err = fmax(err, fabs(x[i] - x0[i]));
-            CHECKF(err < 1e-12, "J=%d nch=%zu synthesize+analyze error %g", J, nch, err);
+            CHECKF(err < 1e-12, "J=%d j0=%d nch=%zu synthesize+analyze error %g", J, j0,
+                   nch, err);
 
             /* Each channel's result is the same however channels are
              * blocked: channel 0 alone, bit for bit. */
@@ -509,7 +512,7 @@ static void test_reconstruction(void)
                 int same = 1;
                 for (size_t r = 0; r < m; r++)
                     same &= y[r] == x[r * stride + nch - 1];
-                CHECKF(same, "J=%d nch=%zu: blocking changes the result", J, nch);
+                CHECKF(same, "J=%d j0=%d nch=%zu: blocking changes the result", J, j0, nch);
                 free(y);
                 free(ys);
             }
@@ -526,7 +529,7 @@ static void test_large(void)
 {
     mw_bspline *b = NULL;
     int J = MW_BSPLINE_MAX_LEVEL;
-    CHECK(mw_bspline_create(&b, J) == 0);
+    CHECK(mw_bspline_create(&b, J, 0) == 0);
     if (!b)
         return;
     size_t m = mw_bspline_length(J);
@@ -578,7 +581,7 @@ static void test_dense(void)
 {
     for (int J = 1; J <= 7; J++) {
         mw_bspline *b = NULL;
-        CHECK(mw_bspline_create(&b, J) == 0);
+        CHECK(mw_bspline_create(&b, J, 0) == 0);
         if (!b)
             continue;
         size_t m = mw_bspline_length(J);
@@ -630,7 +633,7 @@ static void test_polynomials(void)
 {
     for (int J = 1; J <= 10; J++) {
         mw_bspline *b = NULL;
-        CHECK(mw_bspline_create(&b, J) == 0);
+        CHECK(mw_bspline_create(&b, J, 0) == 0);
         if (!b)
             continue;
         size_t m = mw_bspline_length(J);
@@ -694,20 +697,70 @@ static void test_polynomials(void)
     }
 }
 
+/* Stopping the analysis at level j0 leaves the details it computed exactly
+ * as the full analysis has them (the same operations in the same order) and
+ * the level-j0 scaling coefficients in rows 0 .. 2^j0 + 2; synthesis from
+ * there gives the signal back. */
+static void test_coarsest(void)
+{
+    mw_bspline *b = NULL;
+    CHECK(mw_bspline_create(&b, 3, 4) < 0 && b == NULL);
+    CHECK(mw_bspline_create(&b, 3, -1) < 0 && b == NULL);
+    for (int J = 1; J <= 9; J++) {
+        size_t m = mw_bspline_length(J);
+        mw_bspline *full = NULL;
+        CHECK(mw_bspline_create(&full, J, 0) == 0);
+        double *x = dalloc(m), *y = dalloc(m), *s = dalloc(m);
+        for (int j0 = 1; j0 <= J && full; j0++) {
+            CHECK(mw_bspline_create(&b, J, j0) == 0 && mw_bspline_coarsest(b) == j0);
+            if (!b)
+                continue;
+            for (size_t i = 0; i < m; i++)
+                x[i] = y[i] = urand();
+            mw_bspline_analyze(full, x, 1, 1, s);
+            mw_bspline_analyze(b, y, 1, 1, s);
+            size_t nc = mw_bspline_length(j0);
+            int same = 1;
+            for (size_t r = nc; r < m; r++)
+                same &= x[r] == y[r];
+            CHECKF(same, "J=%d j0=%d: details differ from the full analysis", J, j0);
+            /* The scaling rows, analysed on from level j0 to 0, are the
+             * full analysis's coarse rows. */
+            mw_bspline *rest = NULL;
+            CHECK(mw_bspline_create(&rest, j0, 0) == 0);
+            if (rest) {
+                mw_bspline_analyze(rest, y, 1, 1, s);
+                double err = 0.0;
+                for (size_t r = 0; r < nc; r++)
+                    err = fmax(err, fabs(x[r] - y[r]));
+                CHECKF(err < 1e-12, "J=%d j0=%d: coarse rows off by %g", J, j0, err);
+                mw_bspline_destroy(&rest);
+            }
+            mw_bspline_destroy(&b);
+        }
+        free(x);
+        free(y);
+        free(s);
+        mw_bspline_destroy(&full);
+    }
+}
+
 /* mw_bspline_basis against full synthesis of a unit coefficient. */
-static void check_basis(int J, size_t row)
+static void check_basis(int J, int j0, size_t row)
 {
     static mw_bspline *b;
-    static int bJ = -1;
-    if (bJ != J) {
+    static int bJ = -1, bj0 = -1;
+    if (bJ != J || bj0 != j0) {
         mw_bspline_destroy(&b);
-        if (mw_bspline_create(&b, J) < 0)
+        bJ = bj0 = -1;
+        if (mw_bspline_create(&b, J, j0) < 0)
             return;
         bJ = J;
+        bj0 = j0;
     }
     if (row == SIZE_MAX) { /* cleanup */
         mw_bspline_destroy(&b);
-        bJ = -1;
+        bJ = bj0 = -1;
         return;
     }
     size_t m = mw_bspline_length(J), f = 0, l = 0;
@@ -715,13 +768,13 @@ static void check_basis(int J, size_t row)
     x[row] = 1.0;
     mw_bspline_synthesize(b, x, 1, 1, s);
     mw_bspline_basis(b, row, w, &f, &l);
-    CHECKF(f <= l && l < m, "J=%d row %zu: range [%zu,%zu]", J, row, f, l);
+    CHECKF(f <= l && l < m, "J=%d j0=%d row %zu: range [%zu,%zu]", J, j0, row, f, l);
     if (f <= l && l < m) {
         int same = 1;
         for (size_t r = 0; r < m; r++)
             same &= r < f || r > l ? x[r] == 0.0 : x[r] == w[r - f];
-        CHECKF(same, "J=%d row %zu: weights differ from synthesis", J, row);
-        CHECKF(w[0] != 0.0 && w[l - f] != 0.0, "J=%d row %zu: range not tight", J, row);
+        CHECKF(same, "J=%d j0=%d row %zu: weights differ from synthesis", J, j0, row);
+        CHECKF(w[0] != 0.0 && w[l - f] != 0.0, "J=%d j0=%d row %zu: range not tight", J, j0, row);
     }
     free(x);
     free(s);
@@ -731,25 +784,28 @@ static void check_basis(int J, size_t row)
 static void test_basis(void)
 {
     for (int J = 0; J <= 7; J++)
-        for (size_t row = 0; row < mw_bspline_length(J); row++)
-            check_basis(J, row);
-    for (int t = 0; t < 40; t++)
-        check_basis(12, (size_t)((urand() + 1.0) * 0.5 * (double)mw_bspline_length(12)));
-    static const size_t rows[] = { 0, 1, 2, 3, 4, 5, 6, 7, 10, 20, 4098 };
-    for (size_t i = 0; i < sizeof(rows) / sizeof(rows[0]); i++)
-        check_basis(12, rows[i]);
-    check_basis(12, SIZE_MAX);
+        for (int j0 = 0; j0 <= J; j0++)
+            for (size_t row = 0; row < mw_bspline_length(J); row++)
+                check_basis(J, j0, row);
+    for (int j0 = 0; j0 <= 12; j0 += 5) {
+        for (int t = 0; t < 40; t++)
+            check_basis(12, j0, (size_t)((urand() + 1.0) * 0.5 * (double)mw_bspline_length(12)));
+        static const size_t rows[] = { 0, 1, 2, 3, 4, 5, 6, 7, 10, 20, 4098 };
+        for (size_t i = 0; i < sizeof(rows) / sizeof(rows[0]); i++)
+            check_basis(12, j0, rows[i]);
+    }
+    check_basis(12, 0, SIZE_MAX);
 
     /* Out of range: empty. */
     mw_bspline *b = NULL;
     double w[8];
     size_t f = 0, l = 0;
-    CHECK(mw_bspline_create(&b, 2) == 0);
+    CHECK(mw_bspline_create(&b, 2, 0) == 0);
     mw_bspline_basis(b, 7, w, &f, &l);
     CHECK(f > l);
     /* A c^0 coefficient's weights at J = 0: itself. */
     mw_bspline_destroy(&b);
-    CHECK(mw_bspline_create(&b, 0) == 0);
+    CHECK(mw_bspline_create(&b, 0, 0) == 0);
     mw_bspline_basis(b, 2, w, &f, &l);
     CHECK(f == 2 && l == 2 && w[0] == 1.0);
     mw_bspline_destroy(&b);
@@ -765,6 +821,7 @@ int main(void)
     test_large();
     test_dense();
     test_polynomials();
+    test_coarsest();
     test_basis();
     return check_done();
 }

@@ -2,7 +2,8 @@
  * Frozen golden streams: a small deterministic animation encoded with fixed
  * settings must give exactly the bytes stored in tests/golden/, and the stored
  * streams must decode to exactly the stored frames. Either failing means the
- * bitstream or the decoder changed. When that is intended (a new format
+ * bitstream or the decoder changed. tests/golden/v1 keeps the streams of
+ * format version 1, which the decoder must still read. When that is intended (a new format
  * version), regenerate them deliberately with
  *     MESHWAVE_UPDATE_GOLDEN=1 meson test -C build golden
  * and commit the new files with the change that explains them.
@@ -62,43 +63,15 @@ static void write_file(const char *path, const void *data, size_t size)
         fprintf(stderr, "cannot write %s\n", path);
 }
 
-static void golden_case(const char *name, const mw_encoder_settings *s, const mw_anim *a,
-                        int update)
+/* The frozen stream at mwv, decoded by us, must give the frozen frames. */
+static void check_frozen_decode(const char *name, const char *mwv, const char *frames,
+                                const mw_anim *a)
 {
-    const char *src = getenv("MESHWAVE_SOURCE");
-    char mwv[1024], frames[1024];
-    snprintf(mwv, sizeof(mwv), "%s/tests/golden/%s.mwv", src ? src : "..", name);
-    snprintf(frames, sizeof(frames), "%s/tests/golden/%s.f32", src ? src : "..", name);
-
-    pktlist pk = {0};
-    CHECK(encode_anim(s, a, &pk) == 0);
-    size_t len = 0;
-    for (size_t i = 0; i < pk.n; i++)
-        len += pk.size[i] + MW_RECORD_OVERHEAD;
-    uint8_t *file = malloc(len);
-    size_t pos = 0;
-    for (size_t i = 0; i < pk.n; i++) {
-        mw_record_write(file + pos, pk.data[i], pk.size[i]);
-        pos += pk.size[i] + MW_RECORD_OVERHEAD;
-    }
-    size_t nvals = (size_t)a->num_vertices * 3 * a->num_frames;
-    float *out = calloc(nvals, sizeof(float));
-    uint64_t nf;
-    if (update) {
-        CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, out, a->num_frames, a->num_vertices, &nf) == 0);
-        write_file(mwv, file, len);
-        write_file(frames, out, nvals * sizeof(float));
-        printf("%s: wrote %s and %s\n", name, mwv, frames);
-    }
     uint8_t *gold = NULL, *gframes = NULL;
     size_t gsize = 0, fsize = 0;
     CHECKF(read_file(mwv, &gold, &gsize) == 0, "%s: missing (regenerate as the header says)", mwv);
     CHECKF(read_file(frames, &gframes, &fsize) == 0, "%s: missing", frames);
     if (gold) {
-        CHECKF(gsize == len && memcmp(gold, file, len) == 0,
-               "%s: the encoder no longer writes the frozen stream (%zu bytes now, %zu frozen)",
-               name, len, gsize);
-        /* Decode the frozen stream itself, not ours. */
         pktlist frozen = {0};
         size_t at = 0;
         while (at < gsize) {
@@ -113,20 +86,82 @@ static void golden_case(const char *name, const mw_encoder_settings *s, const mw
             at += used;
         }
         CHECK(at == gsize);
-        memset(out, 0, nvals * sizeof(float));
+        size_t nvals = (size_t)a->num_vertices * 3 * a->num_frames;
+        float *out = calloc(nvals, sizeof(float));
+        uint64_t nf = 0;
         CHECK(decode_packets(&frozen, frozen.n, MW_FRAME_COMPLETE, out, a->num_frames,
                              a->num_vertices, &nf) == 0);
         CHECK(nf == a->num_frames);
         CHECKF(gframes && fsize == nvals * sizeof(float) &&
                    memcmp(gframes, out, fsize) == 0,
                "%s: the frozen stream no longer decodes to the frozen frames", name);
+        free(out);
         pktlist_free(&frozen);
     }
     free(gold);
     free(gframes);
-    free(out);
+}
+
+static void golden_paths(const char *dir, const char *name, char *mwv, char *frames, size_t len)
+{
+    const char *src = getenv("MESHWAVE_SOURCE");
+    snprintf(mwv, len, "%s/tests/golden/%s%s.mwv", src ? src : "..", dir, name);
+    snprintf(frames, len, "%s/tests/golden/%s%s.f32", src ? src : "..", dir, name);
+}
+
+static void golden_case(const char *name, const mw_encoder_settings *s, const mw_anim *a,
+                        int update)
+{
+    char mwv[1024], frames[1024];
+    golden_paths("", name, mwv, frames, sizeof(mwv));
+
+    pktlist pk = {0};
+    CHECK(encode_anim(s, a, &pk) == 0);
+    size_t len = 0;
+    for (size_t i = 0; i < pk.n; i++)
+        len += pk.size[i] + MW_RECORD_OVERHEAD;
+    uint8_t *file = malloc(len);
+    size_t pos = 0;
+    for (size_t i = 0; i < pk.n; i++) {
+        mw_record_write(file + pos, pk.data[i], pk.size[i]);
+        pos += pk.size[i] + MW_RECORD_OVERHEAD;
+    }
+    if (update) {
+        size_t nvals = (size_t)a->num_vertices * 3 * a->num_frames;
+        float *out = calloc(nvals, sizeof(float));
+        uint64_t nf;
+        CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, out, a->num_frames, a->num_vertices, &nf) == 0);
+        write_file(mwv, file, len);
+        write_file(frames, out, nvals * sizeof(float));
+        printf("%s: wrote %s and %s\n", name, mwv, frames);
+        free(out);
+    }
+    uint8_t *gold = NULL;
+    size_t gsize = 0;
+    if (read_file(mwv, &gold, &gsize) == 0)
+        CHECKF(gsize == len && memcmp(gold, file, len) == 0,
+               "%s: the encoder no longer writes the frozen stream (%zu bytes now, %zu frozen)",
+               name, len, gsize);
+    /* Decode the frozen stream itself, not ours. */
+    check_frozen_decode(name, mwv, frames, a);
+    free(gold);
     free(file);
     pktlist_free(&pk);
+}
+
+/* Streams of an earlier format version, frozen when it was current (same
+ * input and settings as today's cases): never regenerated, they must still
+ * decode bit for bit. */
+static void old_version_case(const char *dir, const char *name, int version, const mw_anim *a)
+{
+    char mwv[1024], frames[1024];
+    golden_paths(dir, name, mwv, frames, sizeof(mwv));
+    uint8_t *gold = NULL;
+    size_t gsize = 0;
+    if (read_file(mwv, &gold, &gsize) == 0 && gsize > MW_RECORD_OVERHEAD + 9)
+        CHECKF(gold[6 + 9] == version, "%s: not a version %d stream", mwv, version);
+    free(gold);
+    check_frozen_decode(name, mwv, frames, a);
 }
 
 int main(void)
@@ -148,6 +183,10 @@ int main(void)
     mw_encoder_paper_settings(&s);
     s.packet_bytes = 256;
     golden_case("paper", &s, &a, update);
+    static const char *const v1[] = {"default", "default-segments-progressive",
+                                      "default-effort1", "paper"};
+    for (size_t i = 0; i < sizeof(v1) / sizeof(v1[0]); i++)
+        old_version_case("v1/", v1[i], 1, &a);
     mw_anim_free(&a);
     return check_done();
 }

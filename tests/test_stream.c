@@ -160,6 +160,108 @@ static void check_simd_twin(const mw_anim *a)
     pktlist_free(&pk);
 }
 
+/* A packet's flags byte (format version 2), found by walking its head. */
+static uint8_t *nodes_flags(uint8_t *p, size_t size)
+{
+    size_t at = 1;
+    for (int f = 0; f < 9; f++) { /* segment .. vertex count: nine varints */
+        while (at < size && (p[at] & 0x80))
+            at++;
+        at++;
+    }
+    at += 4; /* the step */
+    return at < size ? p + at : NULL;
+}
+
+/* Chained packets (each one's scaling nodes predicted from the last one
+ * before it): in any arrival order the decoder waits for references and
+ * gives the same frames bit for bit; a lost one costs only approximate
+ * frames, to the end of its segment; a flag that cannot hold is corrupt. */
+static void check_chains(const mw_anim *a)
+{
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.packet_bytes = 300;
+    s.segment_frames = 40;
+    pktlist pk = {0};
+    CHECK(encode_anim(&s, a, &pk) == 0);
+    size_t nvals = (size_t)a->num_vertices * 3, n = nvals * a->num_frames;
+    float *ref = malloc(n * sizeof(float)), *out = malloc(n * sizeof(float));
+    uint64_t nf;
+    CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, ref, a->num_frames, a->num_vertices, &nf) == 0);
+    CHECK(nf == a->num_frames);
+    size_t chained = 0, first_nodes = pk.n;
+    for (size_t i = 0; i < pk.n; i++)
+        if (pk.meta[i].type == MW_PACKET_NODES) {
+            uint8_t *f = nodes_flags(pk.data[i], pk.size[i]);
+            chained += f && (*f & 1);
+            if (first_nodes == pk.n)
+                first_nodes = i;
+        }
+    CHECKF(chained >= 4, "only %zu chained packets", chained);
+
+    /* Each run of 6 packets after the header reversed: every chained one
+     * but the run's first arrives before its reference. */
+    pktlist rev = {0};
+    pktlist_push(&rev, &pk.meta[0]);
+    for (size_t i = 1; i < pk.n; i += 6) {
+        size_t e = i + 6 < pk.n ? i + 6 : pk.n;
+        for (size_t j = e; j-- > i;)
+            pktlist_push(&rev, &pk.meta[j]);
+    }
+    memset(out, 0, n * sizeof(float));
+    CHECK(decode_packets(&rev, rev.n, MW_FRAME_COMPLETE, out, a->num_frames, a->num_vertices, &nf) == 0);
+    CHECK(nf == a->num_frames);
+    CHECKF(memcmp(out, ref, n * sizeof(float)) == 0, "reordered chained packets decode differently");
+    pktlist_free(&rev);
+
+    /* A lost packet with scaling nodes: every frame still comes (best
+     * effort), finite and near; the segments after its own are exact. */
+    size_t lost = first_nodes + 1;
+    for (; lost < pk.n && pk.meta[lost].segment == 0; lost++) {
+        uint8_t *lf = nodes_flags(pk.data[lost], pk.size[lost]);
+        if (lf && (*lf & 1))
+            break;
+    }
+    CHECKF(lost < pk.n && pk.meta[lost].segment == 0, "segment 0 has no chained packet");
+    pktlist drop = {0};
+    for (size_t i = 0; i < pk.n; i++)
+        if (i != lost)
+            pktlist_push(&drop, &pk.meta[i]);
+    CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames, a->num_vertices, &nf) == 0);
+    CHECK(nf == a->num_frames);
+    int finite = 1;
+    for (size_t i = 0; i < n; i++)
+        finite &= isfinite(out[i]) != 0;
+    CHECK(finite);
+    mw_metrics m = compare_frames(a, out);
+    CHECKF(m.rmse_diag < 2e-2, "one lost chained packet: rmse/diag %g", m.rmse_diag);
+    size_t later = (size_t)s.segment_frames * nvals;
+    CHECKF(memcmp(out + later, ref + later, (n - later) * sizeof(float)) == 0,
+           "a loss in segment 0 changed later segments");
+    pktlist_free(&drop);
+
+    /* The first NODES packet of a segment has no reference: chained, it is
+     * corrupt, and so is a flag bit the format does not define. */
+    uint8_t *f = nodes_flags(pk.data[first_nodes], pk.size[first_nodes]);
+    mw_decoder *dec;
+    CHECK(mw_decoder_open(&dec, NULL) == MW_OK);
+    CHECK(mw_decoder_send_packet(dec, pk.data[0], pk.size[0]) == MW_OK);
+    if (f) {
+        uint8_t keep = *f;
+        *f = 1;
+        CHECK(mw_decoder_send_packet(dec, pk.data[first_nodes], pk.size[first_nodes]) == MW_ECORRUPT);
+        *f = 4;
+        CHECK(mw_decoder_send_packet(dec, pk.data[first_nodes], pk.size[first_nodes]) == MW_ECORRUPT);
+        *f = keep;
+        CHECK(mw_decoder_send_packet(dec, pk.data[first_nodes], pk.size[first_nodes]) == MW_OK);
+    }
+    mw_decoder_close(&dec);
+    free(ref);
+    free(out);
+    pktlist_free(&pk);
+}
+
 int main(void)
 {
     mw_anim a;
@@ -178,6 +280,7 @@ int main(void)
     s.packet_bytes = 300;
     check_prefixes(&a, &s, "paper profile (velocity)");
     check_reset_and_seek(&a);
+    check_chains(&a);
     mw_anim_free(&a);
     if (make_cloth(&a, 60, 700) < 0)
         return 1;

@@ -204,8 +204,8 @@ int cmd_info(int argc, char **argv)
                info.total_frames ? "false" : "true");
         printf(", \"fps\": ");
         cli_json_double(stdout, fps);
-        printf(", \"fps_num\": %u, \"fps_den\": %u, \"segment_frames\": %u", info.fps_num,
-               info.fps_den, info.segment_frames);
+        printf(", \"fps_num\": %u, \"fps_den\": %u, \"segment_frames\": %u, \"levels\": %u",
+               info.fps_num, info.fps_den, info.segment_frames, info.levels);
         printf(", \"bytes\": %llu, \"bpfv\": ", (unsigned long long)bytes);
         cli_json_double(stdout, bpfv);
         printf(", \"packets\": {\"header\": %llu, \"key\": %llu, \"nodes\": %llu, "
@@ -232,6 +232,7 @@ int cmd_info(int argc, char **argv)
         printf("profile     %s\n", profile_name(info.profile));
         printf("prefilter   %s\n", prefilter_name(info.prefilter));
         printf("order       %s\n", order_name(info.order));
+        printf("levels      %u\n", info.levels);
         if (info.segment_frames)
             printf("segment     %u frames\n", info.segment_frames);
         else

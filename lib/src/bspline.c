@@ -582,6 +582,7 @@ typedef struct {
 
 struct mw_bspline {
     int J;
+    int j0; /* coarsest level: analysis stops there */
     level lev[MW_BSPLINE_MAX_LEVEL + 1];
 };
 
@@ -766,18 +767,19 @@ int mw_bspline_level_for(size_t n)
     return -1;
 }
 
-int mw_bspline_create(mw_bspline **out, int J)
+int mw_bspline_create(mw_bspline **out, int J, int j0)
 {
     if (!out)
         return -1;
     *out = NULL;
-    if (J < 0 || J > MW_BSPLINE_MAX_LEVEL)
+    if (J < 0 || J > MW_BSPLINE_MAX_LEVEL || j0 < 0 || j0 > J)
         return -1;
     mw_bspline *b = calloc(1, sizeof(*b));
     if (!b)
         return -1;
     b->J = J;
-    for (int j = 1; j <= J; j++)
+    b->j0 = j0;
+    for (int j = j0 + 1; j <= J; j++)
         if (build_level(j, &b->lev[j]) < 0) {
             mw_bspline_destroy(&b);
             return -1;
@@ -801,6 +803,8 @@ void mw_bspline_destroy(mw_bspline **pb)
 
 int mw_bspline_levels(const mw_bspline *b) { return b ? b->J : -1; }
 
+int mw_bspline_coarsest(const mw_bspline *b) { return b ? b->j0 : -1; }
+
 /* ----------------------------------------------------- block kernels */
 
 /* One channel block of w channels: X rows at stride xs, B is n_J x w. Each
@@ -809,7 +813,7 @@ int mw_bspline_levels(const mw_bspline *b) { return b ? b->J : -1; }
 static MW_ALWAYS_INLINE void analyze_block(const mw_bspline *b, double *X, size_t xs,
                                            double *restrict B, size_t w)
 {
-    for (int j = b->J; j >= 1; j--) {
+    for (int j = b->J; j > b->j0; j--) {
         const level *L = &b->lev[j];
         size_t n = L->c.n;
         for (size_t k = 0; k < n; k++) {
@@ -872,7 +876,7 @@ static MW_ALWAYS_INLINE void analyze_block(const mw_bspline *b, double *X, size_
 static MW_ALWAYS_INLINE void synthesize_block(const mw_bspline *b, double *X, size_t xs,
                                               double *restrict B, size_t w)
 {
-    for (int j = 1; j <= b->J; j++) {
+    for (int j = b->j0 + 1; j <= b->J; j++) {
         const level *L = &b->lev[j];
         size_t n = L->c.n;
         for (size_t p = 0; p < n; p++) {
@@ -938,7 +942,7 @@ static void synthesize_var(const mw_bspline *b, double *X, size_t xs, double *B,
 void mw_bspline_analyze(const mw_bspline *b, double *x, size_t nch, size_t stride,
                         double *scratch)
 {
-    if (!b || b->J == 0 || nch == 0)
+    if (!b || b->J == b->j0 || nch == 0)
         return;
     size_t c0 = 0;
     for (; c0 + CB <= nch; c0 += CB)
@@ -950,7 +954,7 @@ void mw_bspline_analyze(const mw_bspline *b, double *x, size_t nch, size_t strid
 void mw_bspline_synthesize(const mw_bspline *b, double *x, size_t nch, size_t stride,
                            double *scratch)
 {
-    if (!b || b->J == 0 || nch == 0)
+    if (!b || b->J == b->j0 || nch == 0)
         return;
     size_t c0 = 0;
     for (; c0 + CB <= nch; c0 += CB)
@@ -976,13 +980,13 @@ void mw_bspline_basis(const mw_bspline *b, size_t row, double *out, size_t *firs
         return;
     int lo;
     size_t s, len;
-    if (row < 4) {
-        lo = 0;
+    if (row < mw_bspline_length(b->j0)) {
+        lo = b->j0;
         s = row;
         len = 1;
         out[0] = 1.0;
     } else {
-        lo = 1;
+        lo = b->j0 + 1;
         while (mw_bspline_length(lo) <= row)
             lo++;
         const levcols *c = &b->lev[lo].c;

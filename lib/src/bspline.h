@@ -31,11 +31,14 @@ static inline size_t mw_bspline_length(int J) { return ((size_t)1 << J) + 3; }
 /* The smallest J (0..MW_BSPLINE_MAX_LEVEL) with 2^J + 3 >= n; -1 if none. */
 int mw_bspline_level_for(size_t n);
 
-/* Precomputes the matrices and banded factorisations for levels 1..J.
- * 0 on success, -1 for J out of range or no memory. */
-int mw_bspline_create(mw_bspline **out, int J);
+/* Precomputes the matrices and banded factorisations for levels j0+1..J:
+ * analysis stops at level j0 (0 <= j0 <= J), whose 2^j0 + 3 scaling
+ * coefficients then take rows 0 .. 2^j0 + 2 (the rows c^0 and d^0 .. d^(j0-1)
+ * have with j0 = 0). 0 on success, -1 for levels out of range or no memory. */
+int mw_bspline_create(mw_bspline **out, int J, int j0);
 void mw_bspline_destroy(mw_bspline **b);
 int mw_bspline_levels(const mw_bspline *b);
+int mw_bspline_coarsest(const mw_bspline *b);
 
 /* In-place analysis and synthesis of mw_bspline_length(J) rows. scratch holds
  * at least mw_bspline_length(J) * nch doubles. Exact up to rounding. */

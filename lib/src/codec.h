@@ -44,6 +44,7 @@ typedef struct mw_term {
 typedef struct mw_layout {
     uint32_t n;          /* frames in the segment */
     int J;               /* level: 2^J + 3 >= n */
+    int j0;              /* coarsest level of the transform */
     uint32_t count;      /* nodes that touch a real frame; only these are sent */
     mw_node *nodes;      /* in transmission order */
     double *norm;        /* L2 norm, over real frames, of each node's effect on
@@ -52,11 +53,17 @@ typedef struct mw_layout {
     mw_term *terms;      /* per frame, the nodes whose sample weight is nonzero,
                             in row order, so every decode sums alike */
     uint32_t *by_start;  /* node indices sorted by s (ties by index) */
+    uint32_t *prev0;     /* per node: the last level-0 node before it in
+                            transmission order, MW_NO_NODE if none */
 } mw_layout;
 
-/* Builds the layout of a segment of n frames (1..MW_MAX_SEGMENT_FRAMES).
- * Returns MW_OK, MW_EINVAL, MW_ENOMEM. */
-int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf);
+#define MW_NO_NODE UINT32_MAX
+
+/* Builds the layout of a segment of n frames (1..MW_MAX_SEGMENT_FRAMES)
+ * whose transform has at most `levels` levels (1..MW_MAX_LEVELS): it stops
+ * at level j0 = max(0, J - levels). Returns MW_OK, MW_EINVAL, MW_ENOMEM. */
+int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
+                    uint32_t levels);
 void mw_layout_free(mw_layout *L);
 
 /* ---- topology.c: vertex traversal and neighbours, topology coding ---- */
@@ -181,6 +188,11 @@ typedef struct mw_coefblock {
     const uint8_t *nonzero;
     const int32_t *(*values)(void *ctx, uint32_t k, int32_t *tmp);
     void *ctx;
+    int version;           /* the stream's format version (the coding differs a little) */
+    const int32_t *ref;    /* default profile: the level-0 reference of a chained
+                              packet, 3 * nvr values over the packet's vertices, or NULL */
+    int ref_guessed;       /* ref is a stand-in for a lost one: values out of range
+                              are clamped, not corrupt */
 } mw_coefblock;
 
 int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,
@@ -222,6 +234,7 @@ typedef struct mw_header {
     mw_profile profile;
     mw_prefilter prefilter;
     mw_order order;
+    uint32_t levels;  /* wavelet levels per segment, 1..MW_MAX_LEVELS */
     uint32_t nv, nt;
     uint64_t total_frames;
     uint32_t segment_frames;
@@ -241,15 +254,22 @@ typedef struct mw_packet_head {
     uint32_t node_first, node_count;
     uint32_t vtx_first, vtx_count;
     float step;
+    uint8_t flags;                  /* version 2: MW_NODES_* */
     const uint8_t *body; size_t body_size; /* KEY: the key; NODES: the coefficients */
 } mw_packet_head;
+
+/* NODES flags (format version 2): the packet's level-0 nodes continue from
+ * the last level-0 node before it in transmission order (doc/format.md §6.1). */
+#define MW_NODES_CHAINED 1u
 
 void mw_header_write(mw_bytes *w, const mw_header *h);
 /* Parses a header payload; MW_ECORRUPT, MW_EVERSION. Pointers point into data. */
 int mw_header_read(const uint8_t *data, size_t size, mw_header *h);
 
 void mw_packet_head_write(mw_bytes *w, const mw_packet_head *p);
-int mw_packet_head_read(const uint8_t *data, size_t size, mw_packet_head *p);
+/* version: the stream's; 0 reads only the fields every version shares (what
+ * places a packet), not where its body starts. */
+int mw_packet_head_read(const uint8_t *data, size_t size, int version, mw_packet_head *p);
 
 void mw_end_write(mw_bytes *w, uint64_t total_frames);
 int mw_end_read(const uint8_t *data, size_t size, uint64_t *total_frames);

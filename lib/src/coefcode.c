@@ -30,9 +30,15 @@
 
 /* ---- default profile ---- */
 
-/* The temporal weight beta of a level is BETA_BITS signed, in 1/2^BETA_SHIFT. */
+/* The temporal weight beta of a level is BETA_BITS, in 1/2^BETA_SHIFT,
+ * offset by beta_bias(): -32 .. 31 (-1 .. 31/32) in format version 1,
+ * -31 .. 32 (up to exactly 1) from version 2 on, where the scaling
+ * coefficients of a shallow transform follow the motion and want a weight
+ * of 1. Never above 1: an error in a node (a lost reference) then does not
+ * grow from node to node. */
 #define BETA_SHIFT 5
 #define BETA_BITS 6
+static int beta_bias(const mw_coefblock *b) { return b->version >= 2 ? 31 : 32; }
 #define MAX_LEVELS (MW_MAX_LEVEL + 2)
 
 /* Parallelograms: for the vertex at position p, triples (a, b, c) of
@@ -460,7 +466,7 @@ static void track_done(level_track *tr, int l, int slot)
 typedef struct coef_models {
     mw_bitmodel node_nonzero;
     mw_bitmodel zero[MAG_CTX];
-    mw_bitmodel sign[3];
+    mw_bitmodel sign[4];
     mw_uintmodel mag[MAG_CTX];
 } coef_models;
 
@@ -471,8 +477,22 @@ static void models_init(coef_models *m)
         mw_bitmodel_init(&m->zero[i]);
         mw_uintmodel_init(&m->mag[i]);
     }
-    for (int i = 0; i < 3; i++)
+    for (int i = 0; i < 4; i++)
         mw_bitmodel_init(&m->sign[i]);
+}
+
+/* The sign's model: after the temporal prediction T's sign (a residual
+ * tends to share it), except for level 0 from format version 2 on, whose
+ * sign has a model of its own. A level-0 value's T comes from another
+ * packet's node when the packet is chained; were the model chosen by it,
+ * a decoder standing in for a lost reference would choose other models
+ * than the encoder did and read the rest of the packet as noise. This way
+ * it reads every value's residual right and only level 0 is off. */
+static inline int sign_ctx(int version, int level, int64_t tp)
+{
+    if (version >= 2 && level == 0)
+        return 3;
+    return tp < 0 ? 0 : tp == 0 ? 1 : 2;
 }
 
 /* The spatial predictions of vertex r's three values from the node's
@@ -567,6 +587,23 @@ static void spatial_residuals(const stencils *st, const int32_t *q, uint32_t nvr
     }
 }
 
+/* Level 0 of a chained packet starts from its reference: the spatial
+ * residuals of the reference's values over this packet's vertex range, as
+ * if it were the level's previous node in the packet. It predicts but does
+ * not condition: its activities count as zero. */
+static void track_seed_ref(level_track *tr, const stencils *st, const mw_coefblock *b)
+{
+    if (!b->ref)
+        return;
+    tr->seen[0] = 1;
+    if (!node_any(b->ref, (size_t)b->nvr * 3))
+        return; /* a zero reference predicts as no reference but counts as one */
+    int slot = tr->free_list[--tr->nfree];
+    spatial_residuals(st, b->ref, b->nvr, tr->tab->res[slot]);
+    memset(tr->tab->act[slot], 0, (size_t)b->nvr * 3 * sizeof(*tr->tab->act[slot]));
+    tr->cur[0] = slot;
+}
+
 static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const mw_coefblock *b)
 {
     size_t per = (size_t)b->nvr * 3, stride = b->stride ? b->stride : per;
@@ -594,6 +631,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     double sxy[MAX_LEVELS] = {0}, sxx[MAX_LEVELS] = {0};
     level_track tr;
     track_init(&tr, tab);
+    track_seed_ref(&tr, st, b);
     for (uint32_t k = 0; k < b->count; k++) {
         int l = level_of(b, k), prev, had;
         int slot = track_begin(&tr, l, any[k], &prev, &had);
@@ -611,10 +649,10 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
         }
         track_done(&tr, l, slot);
     }
+    const int bias = beta_bias(b), bmax = (1 << BETA_BITS) - 1 - bias;
     for (int l = 0; l < MAX_LEVELS; l++) {
         double bq = sxx[l] > 0 ? floor(sxy[l] / sxx[l] * (1 << BETA_SHIFT) + 0.5) : 0;
-        int lim = 1 << (BETA_BITS - 1);
-        beta[l] = bq < -lim ? -lim : bq > lim - 1 ? lim - 1 : (int)bq;
+        beta[l] = bq < -bias ? -bias : bq > bmax ? bmax : (int)bq;
         beta_sent[l] = 0;
     }
     coef_models m;
@@ -622,6 +660,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     mw_rc_enc rc;
     mw_rc_enc_init(&rc);
     track_init(&tr, tab);
+    track_seed_ref(&tr, st, b);
     for (uint32_t k = 0; k < b->count; k++) {
         int l = level_of(b, k), prev, had;
         int slot = track_begin(&tr, l, any[k], &prev, &had);
@@ -631,7 +670,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
             continue;
         }
         if (had && !beta_sent[l]) {
-            mw_rc_encode_bypass(&rc, (uint32_t)(beta[l] + (1 << (BETA_BITS - 1))), BETA_BITS);
+            mw_rc_encode_bypass(&rc, (uint32_t)(beta[l] + bias), BETA_BITS);
             beta_sent[l] = 1;
         }
         int32_t *res = tab->res[slot];
@@ -652,7 +691,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
                 act[i] = (uint16_t)(mag < ACT_MAX ? mag : ACT_MAX);
                 if (!e)
                     continue;
-                mw_rc_encode_bit(&rc, &m.sign[tp < 0 ? 0 : tp == 0 ? 1 : 2], e < 0);
+                mw_rc_encode_bit(&rc, &m.sign[sign_ctx(b->version, l, tp)], e < 0);
                 mw_rc_encode_uint(&rc, &m.mag[ctx], (uint32_t)(mag - 1));
             }
         }
@@ -679,10 +718,12 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
     mw_rc_dec rc;
     mw_rc_dec_init(&rc, data, size);
     int beta[MAX_LEVELS], beta_sent[MAX_LEVELS];
+    const int bias = beta_bias(b);
     for (int l = 0; l < MAX_LEVELS; l++)
         beta[l] = beta_sent[l] = 0;
     level_track tr;
     track_init(&tr, tab);
+    track_seed_ref(&tr, st, b);
     int err = MW_OK;
     for (uint32_t k = 0; k < b->count && err == MW_OK; k++) {
         int l = level_of(b, k), prev, had;
@@ -694,7 +735,7 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
             continue;
         }
         if (had && !beta_sent[l]) {
-            beta[l] = (int)mw_rc_decode_bypass(&rc, BETA_BITS) - (1 << (BETA_BITS - 1));
+            beta[l] = (int)mw_rc_decode_bypass(&rc, BETA_BITS) - bias;
             beta_sent[l] = 1;
         }
         int32_t *res = tab->res[slot];
@@ -713,7 +754,7 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
                 int64_t e = 0;
                 uint32_t mag = 0;
                 if (mw_rc_decode_bit(&rc, &m.zero[ctx])) {
-                    int neg = mw_rc_decode_bit(&rc, &m.sign[tp < 0 ? 0 : tp == 0 ? 1 : 2]);
+                    int neg = mw_rc_decode_bit(&rc, &m.sign[sign_ctx(b->version, l, tp)]);
                     mag = mw_rc_decode_uint(&rc, &m.mag[ctx]);
                     e = neg ? -(int64_t)mag - 1 : (int64_t)mag + 1;
                     mag++;
@@ -721,8 +762,12 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
                 act[i] = (uint16_t)(mag < ACT_MAX ? mag : ACT_MAX);
                 int64_t s = sp[a], v = s + tp + e;
                 if (v > MW_COEF_MAX || v < -MW_COEF_MAX) {
-                    err = MW_ECORRUPT;
-                    break;
+                    if (!b->ref_guessed) {
+                        err = MW_ECORRUPT;
+                        break;
+                    }
+                    /* off only by the stand-in's error: keep it in range */
+                    v = v > 0 ? MW_COEF_MAX : -MW_COEF_MAX;
                 }
                 q[i] = (int32_t)v;
                 res[i] = (int32_t)(v - s);
@@ -805,9 +850,9 @@ void mw_coefquant_start(mw_coefquant *cq, int refit)
         cq->zero[l] = 0;
         if (!refit)
             continue;
+        /* The range the encoder writes (format version 2). */
         double bq = cq->sxx[l] > 0 ? floor(cq->sxy[l] / cq->sxx[l] * (1 << BETA_SHIFT) + 0.5) : 0;
-        int lim = 1 << (BETA_BITS - 1);
-        cq->beta[l] = bq < -lim ? -lim : bq > lim - 1 ? lim - 1 : (int)bq;
+        cq->beta[l] = bq < -31 ? -31 : bq > 32 ? 32 : (int)bq;
         cq->sxy[l] = cq->sxx[l] = 0;
     }
 }
@@ -875,7 +920,7 @@ int mw_coefquant_node(mw_coefquant *cq, const float *x, uint32_t nvr, double inv
             /* au >= 0: truncation is floor, without a call into libm */
             uint64_t mag = (uint64_t)(au + 0.5);
             int ctx = context(na[a], act, pact, i, a);
-            int sctx = tp < 0 ? 0 : tp == 0 ? 1 : 2;
+            int sctx = sign_ctx(MW_FORMAT_VERSION, l, tp);
             if (lam > 0 && mag > 0) {
                 double d0 = (au - (double)mag) * (au - (double)mag);
                 double d1 = (au - (double)(mag - 1)) * (au - (double)(mag - 1));

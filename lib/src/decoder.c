@@ -66,6 +66,31 @@ typedef struct layout_cache {
 } layout_cache;
 
 #define MAX_LAYOUTS 4
+
+/* Chained packets (format version 2): the last level-0 node of recent
+ * packets, kept as quantised values so that the packets after them can be
+ * decoded. In order one is in use; the rest absorb reordering. */
+#define REF_SLOTS 8
+typedef struct ref_slot {
+    int used;
+    uint32_t seg, node;   /* segment index and node index */
+    uint64_t stamp;       /* for least-recently-stored eviction */
+    int32_t *q;           /* nch values, traversal order */
+    uint8_t *mask;        /* vertex positions held */
+} ref_slot;
+
+/* Chained packets whose reference has not arrived (yet): kept whole, up to
+ * this many, and decoded as soon as it comes, or with the nearest earlier
+ * reference when it cannot come any more. */
+#define MAX_PENDING 16
+#define MAX_PENDING_BYTES (64u << 20)
+typedef struct pending_pkt {
+    uint8_t *data;
+    size_t size;
+    int32_t *stand;       /* its reference's stand-in, over its vertices */
+    uint32_t seg;
+    uint64_t first_frame; /* absolute: the first frame it touches */
+} pending_pkt;
 /* Segments held at once: output and reception are rarely more than a few
  * apart, and the bound stops a stream from opening segments without end. */
 #define MAX_SEGMENTS 64
@@ -107,6 +132,12 @@ struct mw_decoder {
     void *free_blocks;    /* released blocks, linked through their first bytes */
     void *slab;           /* the newest slab blocks are cut from; chained */
     size_t slab_size, slab_used;
+    ref_slot refs[REF_SLOTS];
+    uint64_t ref_stamp;
+    pending_pkt pending[MAX_PENDING];
+    unsigned npending;
+    size_t pending_bytes;
+    int32_t *stand_in;    /* nch values: a lost reference's stand-in */
 };
 
 void mw_decoder_default_settings(mw_decoder_settings *s)
@@ -231,8 +262,35 @@ static void drop_segments(mw_decoder *d)
     d->nsegs = 0;
 }
 
+/* References and pending packets: they belong to the stream's position. */
+static void drop_chain_state(mw_decoder *d)
+{
+    for (unsigned i = 0; i < d->npending; i++) {
+        free(d->pending[i].data);
+        free(d->pending[i].stand);
+    }
+    d->npending = 0;
+    d->pending_bytes = 0;
+    for (unsigned i = 0; i < REF_SLOTS; i++)
+        d->refs[i].used = 0;
+}
+
+static void free_chain_state(mw_decoder *d)
+{
+    drop_chain_state(d);
+    for (unsigned i = 0; i < REF_SLOTS; i++) {
+        free(d->refs[i].q);
+        free(d->refs[i].mask);
+        d->refs[i].q = NULL;
+        d->refs[i].mask = NULL;
+    }
+    free(d->stand_in);
+    d->stand_in = NULL;
+}
+
 static void drop_header(mw_decoder *d)
 {
+    free_chain_state(d);
     drop_segments(d);
     blocks_drain(d);
     for (unsigned i = 0; i < MAX_LAYOUTS; i++) {
@@ -263,6 +321,7 @@ void mw_decoder_reset(mw_decoder *d)
 {
     if (!d)
         return;
+    drop_chain_state(d);
     drop_segments(d);
     d->batch_count = 0;
     d->out_set = 0;
@@ -369,6 +428,7 @@ int mw_decoder_get_info(mw_decoder *d, mw_stream_info *info)
     info->segment_frames = d->h.segment_frames;
     info->fps_num = d->h.fps_num;
     info->fps_den = d->h.fps_den;
+    info->levels = d->h.levels;
     return MW_OK;
 }
 
@@ -395,7 +455,7 @@ static const mw_layout *get_layout(mw_decoder *d, uint32_t n)
             return NULL;
     mw_layout_free(&c->L);
     c->n = 0;
-    if (mw_layout_build(&c->L, n, d->h.order, d->h.prefilter) < 0)
+    if (mw_layout_build(&c->L, n, d->h.order, d->h.prefilter, d->h.levels) < 0)
         return NULL;
     c->n = n;
     d->layout_next = (d->layout_next + 1) % MAX_LAYOUTS;
@@ -576,11 +636,82 @@ static void mark_received(uint8_t *mask, uint32_t *received, uint32_t r0, uint32
         }
 }
 
+/* ---- chained packets: references and packets waiting for theirs ---- */
+
+static int mask_covers(const uint8_t *mask, uint32_t r0, uint32_t r1)
+{
+    for (uint32_t r = r0; r < r1; r++)
+        if (!(mask[r >> 3] & (1u << (r & 7))))
+            return 0;
+    return 1;
+}
+
+/* The held reference: node of segment seg over positions [r0, r1). With
+ * nearest, the latest held node before it instead (a stand-in for a
+ * reference that was lost). NULL if none. */
+static ref_slot *ref_find(mw_decoder *d, uint32_t seg, uint32_t node, uint32_t r0, uint32_t r1,
+                          int nearest)
+{
+    ref_slot *best = NULL;
+    for (unsigned i = 0; i < REF_SLOTS; i++) {
+        ref_slot *s = &d->refs[i];
+        if (!s->used || s->seg != seg || !mask_covers(s->mask, r0, r1))
+            continue;
+        if (s->node == node)
+            return s;
+        if (nearest && s->node < node && (!best || s->node > best->node))
+            best = s;
+    }
+    return best;
+}
+
+/* Keeps node's values over [r0, r0 + nvr) (NULL: zeros) as a reference,
+ * in its slot or in the one stored least recently. */
+static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *q, uint32_t r0,
+                     uint32_t nvr)
+{
+    ref_slot *s = NULL, *old = NULL;
+    for (unsigned i = 0; i < REF_SLOTS && !s; i++) {
+        ref_slot *t = &d->refs[i];
+        if (t->used && t->seg == seg && t->node == node)
+            s = t;
+        else if (!old || !t->used || (old->used && t->stamp < old->stamp))
+            old = t;
+    }
+    if (!s) {
+        s = old;
+        if (!s->q) {
+            s->q = malloc(d->nch * sizeof(*s->q));
+            s->mask = malloc(((size_t)d->h.nv + 7) / 8);
+            if (!s->q || !s->mask) {
+                free(s->q);
+                free(s->mask);
+                s->q = NULL;
+                s->mask = NULL;
+                return MW_ENOMEM;
+            }
+        }
+        memset(s->mask, 0, ((size_t)d->h.nv + 7) / 8);
+        s->used = 1;
+        s->seg = seg;
+        s->node = node;
+    }
+    s->stamp = ++d->ref_stamp;
+    if (q)
+        memcpy(s->q + (size_t)r0 * 3, q, (size_t)nvr * 3 * sizeof(*q));
+    else
+        memset(s->q + (size_t)r0 * 3, 0, (size_t)nvr * 3 * sizeof(*q));
+    uint32_t dummy = 0;
+    mark_received(s->mask, &dummy, r0, r0 + nvr);
+    return MW_OK;
+}
+
 /* What take_nodes' sink needs to store the nodes of one packet. */
 typedef struct node_sink {
     mw_decoder *d;
     dseg *g;
     const mw_packet_head *p;
+    uint32_t keep_ref;    /* k of the node to keep as a reference, or MW_NO_NODE */
 } node_sink;
 
 static int store_node(void *opaque, uint32_t k, const int32_t *q)
@@ -591,6 +722,12 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
     const mw_packet_head *p = ns->p;
     const mw_layout *L = g->L;
     uint32_t i = p->node_first + k;
+    /* Kept even when output has passed the node: the chain goes on. */
+    if (k == ns->keep_ref) {
+        int err = ref_store(d, g->index, i, q, p->vtx_first, p->vtx_count);
+        if (err < 0)
+            return err;
+    }
     if (L->nodes[i].se < g->freed_below) {
         g->received[i] = d->h.nv; /* output is already past it */
         return MW_OK;
@@ -611,12 +748,70 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
     return MW_OK;
 }
 
-static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
+/* What stands in for reference node want of segment g over positions
+ * [r0, r1) when it is lost: the latest earlier reference held, rescaled
+ * to want's quantiser step (the steps of a segment's nodes differ by their
+ * norms, §6 of doc/format.md), or zeros if there is none. The difference,
+ * about the motion between the two, then runs on through the chained
+ * packets to the end of the segment. */
+static void stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, uint32_t r1,
+                     int32_t *out)
+{
+    size_t cnt = (size_t)(r1 - r0) * 3;
+    ref_slot *a = ref_find(d, g->index, want, r0, r1, 1);
+    if (!a) {
+        memset(out, 0, cnt * sizeof(*out));
+        return;
+    }
+    const int32_t *q = a->q + (size_t)r0 * 3;
+    double k = g->L->norm[a->node] > 0 ? g->L->norm[want] / g->L->norm[a->node] : 1.0;
+    for (size_t i = 0; i < cnt; i++) {
+        double v = floor((double)q[i] * k + 0.5);
+        out[i] = (int32_t)(v > MW_COEF_MAX ? MW_COEF_MAX : v < -MW_COEF_MAX ? -MW_COEF_MAX : v);
+    }
+}
+
+/* take_nodes' answer for a chained packet whose reference is not held. */
+#define WAIT_FOR_REF 1
+
+/* Decodes a NODES packet into its segment. A chained packet needs its
+ * reference: without it, WAIT_FOR_REF, or with conceal a stand-in (stand:
+ * the one made when the packet began to wait, else one made now). */
+static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p, int conceal,
+                      const int32_t *stand)
 {
     const mw_layout *L = g->L;
     if ((uint64_t)p->node_first + p->node_count > L->count ||
         (uint64_t)p->vtx_first + p->vtx_count > d->h.nv)
         return MW_ECORRUPT;
+    int chaining = d->h.version >= 2 && d->h.profile == MW_PROFILE_DEFAULT;
+    uint32_t last0 = MW_NO_NODE;
+    for (uint32_t k = 0; chaining && k < p->node_count; k++)
+        if (L->nodes[p->node_first + k].level == 0)
+            last0 = k;
+    const int32_t *ref = NULL;
+    int guessed = 0;
+    if (p->flags & MW_NODES_CHAINED) {
+        uint32_t want = L->prev0[p->node_first];
+        if (!chaining || last0 == MW_NO_NODE || want == MW_NO_NODE)
+            return MW_ECORRUPT;
+        uint32_t r1 = p->vtx_first + p->vtx_count;
+        ref_slot *rs = ref_find(d, g->index, want, p->vtx_first, r1, 0);
+        if (!rs && !conceal)
+            return WAIT_FOR_REF;
+        if (rs) {
+            ref = rs->q + (size_t)p->vtx_first * 3;
+        } else if (stand) {
+            ref = stand;
+            guessed = 1;
+        } else {
+            guessed = 1;
+            if (!d->stand_in && !(d->stand_in = malloc(d->nch * sizeof(*d->stand_in))))
+                return MW_ENOMEM;
+            stand_in(d, g, want, p->vtx_first, r1, d->stand_in);
+            ref = d->stand_in;
+        }
+    }
     /* The worst case this packet could add: every block of its nodes, and
      * the coder's work memory for one node. */
     uint64_t blocks_touched = ((uint64_t)p->vtx_count + BLOCK_VERTS - 1) / BLOCK_VERTS + 1;
@@ -630,8 +825,10 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
         return MW_ENOMEM;
     for (uint32_t k = 0; k < p->node_count; k++)
         level[k] = (uint8_t)L->nodes[p->node_first + k].level;
-    mw_coefblock blk = {NULL, level, p->node_count, p->vtx_first, p->vtx_count, 0, NULL, NULL, NULL};
-    node_sink ns = {d, g, p};
+    mw_coefblock blk = {.level = level, .count = p->node_count, .r0 = p->vtx_first,
+                        .nvr = p->vtx_count, .version = d->h.version, .ref = ref,
+                        .ref_guessed = guessed};
+    node_sink ns = {d, g, p, last0};
     int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk,
                            store_node, &ns);
     free(level);
@@ -642,26 +839,13 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p)
     return MW_OK;
 }
 
-int mw_decoder_send_packet(mw_decoder *d, const uint8_t *data, size_t size)
+/* A KEY or NODES packet. WAIT_FOR_REF for a chained packet that must wait
+ * (never with conceal). */
+static int take_packet(mw_decoder *d, const uint8_t *data, size_t size, int conceal,
+                       const int32_t *stand)
 {
-    if (!d || (!data && size))
-        return MW_EINVAL;
-    if (size == 0)
-        return MW_ECORRUPT;
-    if (data[0] == MW_PACKET_HEADER)
-        return take_header(d, data, size);
-    if (!d->have_header)
-        return MW_EAGAIN;
-    if (data[0] == MW_PACKET_END) {
-        uint64_t total;
-        if (mw_end_read(data, size, &total) < 0 ||
-            (d->h.total_frames && total > d->h.total_frames))
-            return MW_ECORRUPT;
-        d->end_total = total;
-        return MW_OK;
-    }
     mw_packet_head p;
-    int err = mw_packet_head_read(data, size, &p);
+    int err = mw_packet_head_read(data, size, d->h.version, &p);
     if (err < 0)
         return err;
     dseg *g;
@@ -684,9 +868,124 @@ int mw_decoder_send_packet(mw_decoder *d, const uint8_t *data, size_t size)
             }
             g->key = key;
         }
-    } else if ((err = take_nodes(d, g, &p)) < 0) {
-        return err;
+        return MW_OK;
     }
+    return take_nodes(d, g, &p, conceal, stand);
+}
+
+static void pending_remove(mw_decoder *d, unsigned i)
+{
+    d->pending_bytes -= d->pending[i].size;
+    free(d->pending[i].data);
+    free(d->pending[i].stand);
+    memmove(d->pending + i, d->pending + i + 1, (d->npending - i - 1) * sizeof(*d->pending));
+    d->npending--;
+}
+
+/* Decodes the waiting packets whose references have come, until none has. */
+static void pending_retry(mw_decoder *d)
+{
+    int progress = 1;
+    while (progress) {
+        progress = 0;
+        for (unsigned i = 0; i < d->npending;) {
+            if (take_packet(d, d->pending[i].data, d->pending[i].size, 0, NULL) == WAIT_FOR_REF) {
+                i++;
+                continue;
+            }
+            pending_remove(d, i); /* decoded, or dropped as a late or bad one */
+            progress = 1;
+        }
+    }
+}
+
+/* Decodes with stand-in references the waiting packets that touch frames
+ * up to `upto`, earliest first: their references are not coming in time. */
+static void pending_conceal(mw_decoder *d, uint64_t upto)
+{
+    for (;;) {
+        unsigned pick = d->npending;
+        for (unsigned i = 0; i < d->npending; i++)
+            if (d->pending[i].first_frame <= upto &&
+                (pick == d->npending || d->pending[i].first_frame < d->pending[pick].first_frame))
+                pick = i;
+        if (pick == d->npending)
+            return;
+        take_packet(d, d->pending[pick].data, d->pending[pick].size, 1, d->pending[pick].stand);
+        pending_remove(d, pick);
+        pending_retry(d);
+    }
+}
+
+/* Keeps a chained packet until its reference comes; when the list is full
+ * the earliest waiting packets give up. */
+static int pending_add(mw_decoder *d, const uint8_t *data, size_t size)
+{
+    mw_packet_head p;
+    if (mw_packet_head_read(data, size, d->h.version, &p) < 0)
+        return MW_ECORRUPT;
+    if (size > MAX_PENDING_BYTES / 2) /* too big to keep: decode it as it is */
+        return take_packet(d, data, size, 1, NULL);
+    while (d->npending &&
+           (d->npending == MAX_PENDING || d->pending_bytes + size > MAX_PENDING_BYTES)) {
+        unsigned first = 0;
+        for (unsigned i = 1; i < d->npending; i++)
+            if (d->pending[i].first_frame < d->pending[first].first_frame)
+                first = i;
+        pending_conceal(d, d->pending[first].first_frame);
+    }
+    /* The stand-in is made now, from the references held now: by the time
+     * the packet gives up waiting, later packets may have replaced them. */
+    dseg *g = NULL;
+    for (size_t i = 0; i < d->nsegs && !g; i++)
+        if (d->segs[i]->index == p.segment)
+            g = d->segs[i];
+    if (!g || (uint64_t)p.node_first >= g->L->count)
+        return MW_OK; /* its segment is gone: it is late */
+    uint8_t *copy = malloc(size);
+    int32_t *stand = malloc(((size_t)p.vtx_count * 3 + 1) * sizeof(*stand));
+    if (!copy || !stand) {
+        free(copy);
+        free(stand);
+        return MW_ENOMEM;
+    }
+    memcpy(copy, data, size);
+    stand_in(d, g, g->L->prev0[p.node_first], p.vtx_first, p.vtx_first + p.vtx_count, stand);
+    pending_pkt *w = &d->pending[d->npending++];
+    w->stand = stand;
+    w->data = copy;
+    w->size = size;
+    w->seg = p.segment;
+    w->first_frame = p.seg_start + p.first_off;
+    d->pending_bytes += size;
+    return MW_OK;
+}
+
+int mw_decoder_send_packet(mw_decoder *d, const uint8_t *data, size_t size)
+{
+    if (!d || (!data && size))
+        return MW_EINVAL;
+    if (size == 0)
+        return MW_ECORRUPT;
+    if (data[0] == MW_PACKET_HEADER)
+        return take_header(d, data, size);
+    if (!d->have_header)
+        return MW_EAGAIN;
+    if (data[0] == MW_PACKET_END) {
+        uint64_t total;
+        if (mw_end_read(data, size, &total) < 0 ||
+            (d->h.total_frames && total > d->h.total_frames))
+            return MW_ECORRUPT;
+        d->end_total = total;
+        return MW_OK;
+    }
+    int err = take_packet(d, data, size, 0, NULL);
+    if (err == WAIT_FOR_REF)
+        err = pending_add(d, data, size);
+    else if (err == MW_OK && d->npending)
+        pending_retry(d);
+    if (err < 0)
+        return err;
     update_complete(d);
     return MW_OK;
 }
@@ -912,6 +1211,11 @@ int mw_decoder_get_frame(mw_decoder *d, mw_frame_mode mode, float *xyz, uint64_t
         return d->ended ? MW_EEOF : MW_EAGAIN;
     if (total && d->out_pos >= total)
         return MW_EEOF;
+    /* Playing on: what waits for a reference and is due now gives up. */
+    if (mode == MW_FRAME_BEST_EFFORT && d->npending) {
+        pending_conceal(d, d->out_pos);
+        update_complete(d);
+    }
     dseg *g = find_segment(d, d->out_pos);
     uint32_t t = g ? (uint32_t)(d->out_pos - g->start) : 0;
     int complete = g && g->key && t < seg_complete(g);
@@ -972,6 +1276,12 @@ int mw_decoder_seek(mw_decoder *d, uint64_t frame)
 
 void mw_decoder_end(mw_decoder *d)
 {
-    if (d)
-        d->ended = 1;
+    if (!d)
+        return;
+    d->ended = 1;
+    /* What still waits for a reference will not get it. */
+    if (d->npending) {
+        pending_conceal(d, UINT64_MAX);
+        update_complete(d);
+    }
 }

@@ -66,6 +66,7 @@ struct mw_encoder {
     mw_layout layout;      /* cached for the last segment length */
     uint8_t *level;        /* per node of the layout, its level */
     uint8_t *nonzero;      /* per node, whether its quantised row is nonzero */
+    int32_t *refq;         /* a chained packet's reference, quantised on demand */
     mw_bspline *bspline;   /* cached for its level */
 
     queued *q;
@@ -85,6 +86,7 @@ void mw_encoder_default_settings(mw_encoder_settings *s)
     s->fps_den = 1;
     s->rmse = 1e-4;
     s->tolerance = -1.0;
+    s->levels = MW_LEVELS_DEFAULT;
 }
 
 void mw_encoder_paper_settings(mw_encoder_settings *s)
@@ -93,6 +95,7 @@ void mw_encoder_paper_settings(mw_encoder_settings *s)
     s->profile = MW_PROFILE_PAPER;
     s->prefilter = MW_PREFILTER_VELOCITY;
     s->keep = 0.1;
+    s->levels = MW_MAX_LEVELS;
 }
 
 static int valid_settings(const mw_encoder_settings *s)
@@ -109,7 +112,7 @@ static int valid_settings(const mw_encoder_settings *s)
         return 0;
     if (s->profile == MW_PROFILE_DEFAULT && s->rmse == 0 && s->bpfv == 0)
         return 0;
-    if (s->effort > MW_EFFORT_MAX)
+    if (s->effort > MW_EFFORT_MAX || s->levels > MW_MAX_LEVELS)
         return 0;
     return 1;
 }
@@ -128,6 +131,7 @@ void mw_encoder_close(mw_encoder **penc)
     mw_layout_free(&e->layout);
     free(e->level);
     free(e->nonzero);
+    free(e->refq);
     mw_bspline_destroy(&e->bspline);
     for (size_t i = 0; i < e->q_count; i++)
         free(e->q[(e->q_head + i) % e->q_cap].data);
@@ -148,6 +152,8 @@ int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s, uint32_t num
     if (!e)
         return MW_ENOMEM;
     e->s = *s;
+    if (!e->s.levels)
+        e->s.levels = e->s.profile == MW_PROFILE_PAPER ? MW_MAX_LEVELS : MW_LEVELS_DEFAULT;
     int err = mw_topology_build(&e->topo, num_vertices, triangles, num_triangles);
     if (err < 0) {
         free(e);
@@ -497,16 +503,33 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     const mw_layout *L = &e->layout;
     uint32_t first = UINT32_MAX, last = 0;
     quantize_ctx qx = {e, i0, r0, nvr, base, threshold};
-    mw_coefblock blk = {NULL, e->level + i0, i1 - i0, r0, nvr, 0, NULL, quantize_node, &qx};
+    mw_coefblock blk = {.level = e->level + i0, .count = i1 - i0, .r0 = r0, .nvr = nvr,
+                        .values = quantize_node, .ctx = &qx};
     if (e->quantised) {
         blk.q = (const int32_t *)e->buf + (size_t)i0 * e->nch + (size_t)r0 * 3;
         blk.stride = e->nch;
         blk.nonzero = nvr == e->topo.nv ? e->nonzero + i0 : NULL;
         blk.values = NULL;
     }
+    blk.version = MW_FORMAT_VERSION;
+    int has0 = 0;
     for (uint32_t i = i0; i < i1; i++) {
         if (L->nodes[i].s < first) first = L->nodes[i].s;
         if (L->nodes[i].e > last) last = L->nodes[i].e;
+        has0 |= L->nodes[i].level == 0;
+    }
+    /* The scaling coefficients follow the motion from one to the next: a
+     * packet's first one is predicted from the last one before the packet
+     * rather than coded afresh, which would cost about a key each packet. */
+    uint32_t ref = L->prev0[i0];
+    int chained = e->s.profile == MW_PROFILE_DEFAULT && has0 && ref != MW_NO_NODE;
+    if (chained && e->quantised) {
+        blk.ref = (const int32_t *)e->buf + (size_t)ref * e->nch + (size_t)r0 * 3;
+    } else if (chained) {
+        if (!e->refq && !(e->refq = malloc(e->nch * sizeof(*e->refq))))
+            return MW_ENOMEM;
+        quantize_ctx rx = {e, ref, r0, nvr, base, threshold};
+        blk.ref = quantize_node(&rx, 0, e->refq);
     }
     mw_packet_head h = {0};
     h.type = MW_PACKET_NODES;
@@ -520,6 +543,7 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     h.vtx_first = r0;
     h.vtx_count = nvr;
     h.step = (float)base;
+    h.flags = chained ? MW_NODES_CHAINED : 0;
     b->size = 0;
     mw_packet_head_write(b, &h);
     return mw_coef_write(b, e->s.profile, &e->topo, e->ctab, &blk);
@@ -666,7 +690,7 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     free(e->level);
     free(e->nonzero);
     e->level = e->nonzero = NULL;
-    int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter);
+    int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter, e->s.levels);
     if (err < 0)
         return err;
     uint32_t cnt = e->layout.count ? e->layout.count : 1;
@@ -678,9 +702,10 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     }
     for (uint32_t i = 0; i < e->layout.count; i++)
         e->level[i] = (uint8_t)e->layout.nodes[i].level;
-    if (!e->bspline || mw_bspline_levels(e->bspline) != e->layout.J) {
+    if (!e->bspline || mw_bspline_levels(e->bspline) != e->layout.J ||
+        mw_bspline_coarsest(e->bspline) != e->layout.j0) {
         mw_bspline_destroy(&e->bspline);
-        if (mw_bspline_create(&e->bspline, e->layout.J) < 0)
+        if (mw_bspline_create(&e->bspline, e->layout.J, e->layout.j0) < 0)
             return MW_ENOMEM;
     }
     return MW_OK;
@@ -897,6 +922,7 @@ static void emit_header(mw_encoder *e, const float *frame0)
     h.profile = e->s.profile;
     h.prefilter = e->s.prefilter;
     h.order = e->s.order;
+    h.levels = e->s.levels;
     h.nv = e->topo.nv;
     h.nt = e->topo.nt;
     h.total_frames = e->s.total_frames;

@@ -9,9 +9,9 @@
 
 #include "codec.h"
 
-static uint32_t row_level(uint32_t row)
+static uint32_t row_level(uint32_t row, int j0)
 {
-    if (row < 4)
+    if (row < mw_bspline_length(j0))
         return 0;
     uint32_t d = row - 4 + 1, j = 0; /* d^j occupies rows 4 + 2^j - 1 ... */
     while (d >> (j + 1))
@@ -53,21 +53,24 @@ void mw_layout_free(mw_layout *L)
     free(L->frame_start);
     free(L->terms);
     free(L->by_start);
+    free(L->prev0);
     memset(L, 0, sizeof(*L));
 }
 
-int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf)
+int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
+                    uint32_t levels)
 {
     memset(L, 0, sizeof(*L));
     if (n < 1 || n > MW_MAX_SEGMENT_FRAMES || (unsigned)pf > MW_PREFILTER_ACCELERATION ||
-        (unsigned)order > MW_ORDER_PROGRESSIVE)
+        (unsigned)order > MW_ORDER_PROGRESSIVE || levels < 1 || levels > MW_MAX_LEVELS)
         return MW_EINVAL;
     int J = mw_bspline_level_for(n);
     if (J < 0 || J > MW_MAX_LEVEL)
         return MW_EINVAL;
+    int j0 = J > (int)levels ? J - (int)levels : 0;
     size_t m = mw_bspline_length(J);
     mw_bspline *b = NULL;
-    if (mw_bspline_create(&b, J) < 0)
+    if (mw_bspline_create(&b, J, j0) < 0)
         return MW_ENOMEM;
 
     int err = MW_ENOMEM;
@@ -80,18 +83,21 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf)
     L->norm = malloc(m * sizeof(*L->norm));
     L->frame_start = calloc((size_t)n + 1, sizeof(*L->frame_start));
     L->by_start = malloc(m * sizeof(*L->by_start));
+    L->prev0 = malloc(m * sizeof(*L->prev0));
     if (!rows || !w || !eff || !fill || !keys || !L->nodes || !L->norm ||
-        !L->frame_start || !L->by_start)
+        !L->frame_start || !L->by_start || !L->prev0)
         goto fail;
     L->n = n;
     L->J = J;
+    L->j0 = j0;
 
     /* Rows in transmission order, before dropping those past the end. */
     uint32_t nrows = 0;
     if (order == MW_ORDER_DEPTH_FIRST) {
-        for (uint32_t r = 0; r < 4; r++)
+        for (uint32_t r = 0; r < mw_bspline_length(j0); r++)
             rows[nrows++] = r;
-        depth_first(J, 0, 0, rows, &nrows);
+        for (uint32_t k = 0; k < (1u << j0); k++)
+            depth_first(J, (uint32_t)j0, k, rows, &nrows);
     } else {
         for (uint32_t r = 0; r < m; r++)
             rows[nrows++] = r;
@@ -110,7 +116,7 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf)
             l = n - 1;
         mw_node *nd = &L->nodes[count];
         nd->row = rows[i];
-        nd->level = row_level(rows[i]);
+        nd->level = row_level(rows[i], j0);
         nd->s = (uint32_t)f;
         nd->se = (uint32_t)l;
         nd->e = pf == MW_PREFILTER_POSITION ? (uint32_t)l : n - 1;
@@ -168,6 +174,12 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf)
     qsort(keys, count, sizeof(*keys), cmp_u64);
     for (uint32_t i = 0; i < count; i++)
         L->by_start[i] = (uint32_t)keys[i];
+    uint32_t last0 = MW_NO_NODE;
+    for (uint32_t i = 0; i < count; i++) {
+        L->prev0[i] = last0;
+        if (L->nodes[i].level == 0)
+            last0 = i;
+    }
     err = MW_OK;
 fail:
     free(rows);

@@ -16,6 +16,7 @@ void mw_header_write(mw_bytes *w, const mw_header *h)
     mw_bytes_u8(w, (uint8_t)h->profile);
     mw_bytes_u8(w, (uint8_t)h->prefilter);
     mw_bytes_u8(w, (uint8_t)h->order);
+    mw_bytes_u8(w, (uint8_t)h->levels);
     mw_bytes_varint(w, h->nv);
     mw_bytes_varint(w, h->nt);
     mw_bytes_varint(w, h->total_frames);
@@ -41,21 +42,24 @@ int mw_header_read(const uint8_t *data, size_t size, mw_header *h)
     h->version = mw_read_u8(&r);
     if (r.error)
         return MW_ECORRUPT;
-    if (h->version != MW_FORMAT_VERSION)
+    if (h->version < MW_FORMAT_VERSION_OLDEST || h->version > MW_FORMAT_VERSION)
         return MW_EVERSION;
     unsigned profile = mw_read_u8(&r), pf = mw_read_u8(&r), order = mw_read_u8(&r);
+    /* Version 1 always analysed down to level 0. */
+    unsigned levels = h->version >= 2 ? mw_read_u8(&r) : MW_MAX_LEVELS;
     uint64_t nv = mw_read_varint(&r), nt = mw_read_varint(&r);
     uint64_t total = mw_read_varint(&r), seg = mw_read_varint(&r);
     uint64_t fn = mw_read_varint(&r), fd = mw_read_varint(&r);
     uint64_t tsize = mw_read_varint(&r);
     if (r.error || profile > MW_PROFILE_PAPER || pf > MW_PREFILTER_ACCELERATION ||
-        order > MW_ORDER_PROGRESSIVE || nv == 0 || nv > UINT32_MAX || nt > UINT32_MAX ||
+        order > MW_ORDER_PROGRESSIVE || levels < 1 || levels > MW_MAX_LEVELS || nv == 0 || nv > UINT32_MAX || nt > UINT32_MAX ||
         total > MW_MAX_TOTAL_FRAMES || seg > MW_MAX_SEGMENT_FRAMES ||
         fn == 0 || fd == 0 || fn > UINT32_MAX || fd > UINT32_MAX || tsize > mw_reader_left(&r))
         return MW_ECORRUPT;
     h->profile = (mw_profile)profile;
     h->prefilter = (mw_prefilter)pf;
     h->order = (mw_order)order;
+    h->levels = levels;
     h->nv = (uint32_t)nv;
     h->nt = (uint32_t)nt;
     h->total_frames = total;
@@ -86,10 +90,11 @@ void mw_packet_head_write(mw_bytes *w, const mw_packet_head *p)
         mw_bytes_varint(w, p->vtx_first);
         mw_bytes_varint(w, p->vtx_count);
         mw_bytes_f32le(w, p->step);
+        mw_bytes_u8(w, p->flags); /* written as version 2 */
     }
 }
 
-int mw_packet_head_read(const uint8_t *data, size_t size, mw_packet_head *p)
+int mw_packet_head_read(const uint8_t *data, size_t size, int version, mw_packet_head *p)
 {
     mw_reader r;
     memset(p, 0, sizeof(*p));
@@ -119,6 +124,12 @@ int mw_packet_head_read(const uint8_t *data, size_t size, mw_packet_head *p)
         p->node_count = (uint32_t)nc;
         p->vtx_first = (uint32_t)vf;
         p->vtx_count = (uint32_t)vc;
+        if (version >= 2) {
+            unsigned flags = mw_read_u8(&r);
+            if (r.error || (flags & ~(unsigned)MW_NODES_CHAINED))
+                return MW_ECORRUPT;
+            p->flags = (uint8_t)flags;
+        }
     }
     p->body = r.p;
     p->body_size = mw_reader_left(&r);
@@ -167,8 +178,10 @@ int mw_packet_probe(const uint8_t *data, size_t size, mw_packet_info *info)
         return MW_OK;
     }
     default: {
+        /* The fields placing a packet are the same in every version; what
+         * follows them is not looked at. */
         mw_packet_head p;
-        if (mw_packet_head_read(data, size, &p) < 0)
+        if (mw_packet_head_read(data, size, 0, &p) < 0)
             return MW_ECORRUPT;
         info->type = p.type;
         info->segment = p.segment;

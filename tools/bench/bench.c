@@ -400,6 +400,8 @@ static void usage(FILE *f)
 "  --packet-bytes N      meshwave packet size target (default: the library's)\n"
 "  --segment N           meshwave segment length in frames, at least 2 (default: the whole\n"
 "                        animation)\n"
+"  --levels N            meshwave wavelet levels per segment, 1..16 (default: each\n"
+"                        profile's own)\n"
 "  --zstd-level N        zstd level (default 19)\n"
 "  --zstd-level-large N  zstd level on inputs above --large-mib of float32 (default 9)\n"
 "  --large-mib M         (default 64)\n"
@@ -539,14 +541,19 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
                 if (o->segment)
                     snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
                              ", segments of %u", o->segment);
+                if (o->levels)
+                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
+                             ", %u levels", o->levels);
                 size_t before = n;
                 if (paper)
                     ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity%s", o->keep[i],
                         extra);
                 else
                     ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g%s", o->rmse[i], extra);
-                if (n > before)
+                if (n > before) {
                     out[n - 1].segment = o->segment;
+                    out[n - 1].levels = o->levels;
+                }
             }
         } else if (!strcmp(k->family, "zstd")) {
             ADD(0, in->zstd_level, "level %d", in->zstd_level);
@@ -795,6 +802,11 @@ int main(int argc, char **argv)
             if (parse_uint(v, 2, 65539, &n))
                 BAD_VALUE();
             o.segment = (uint32_t)n;
+        } else if (!strcmp(a, "--levels")) {
+            NEED_VALUE();
+            if (parse_uint(v, 1, MW_MAX_LEVELS, &n))
+                BAD_VALUE();
+            o.levels = (uint32_t)n;
         } else if (!strcmp(a, "--startup")) {
             NEED_VALUE();
             char *end;

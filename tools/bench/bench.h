@@ -59,6 +59,7 @@ typedef struct bench_config {
     double param;           /* the swept value */
     int iparam;             /* a second, integer knob (zstd level, meshwave packet bytes) */
     uint32_t segment;       /* meshwave segment frames; 0 = the whole animation */
+    uint32_t levels;        /* meshwave wavelet levels; 0 = the profile's */
 } bench_config;
 
 typedef void (*bench_frame_fn)(void *user, uint64_t frame, const float *xyz);
@@ -129,6 +130,8 @@ typedef struct bench_result {
     uint64_t first_frame_bytes; /* bytes before frame 0 is complete */
     double first_frame_ms;      /* the same at --bandwidth */
     double stallfree_kbps;      /* lowest rate that never stalls after the startup delay */
+    uint64_t stallfree_frame;   /* the frame that sets it (the tightest deadline) */
+    uint64_t stallfree_bytes;   /* bytes needed before that frame is complete */
     uint64_t schedule_mismatch;
     double extra;               /* codec-specific (draco: connectivity bytes/frame) */
 } bench_result;
@@ -146,6 +149,7 @@ typedef struct bench_options {
     uint32_t cloth_frames, wave_vertices, wave_frames;
     uint32_t packet_bytes;      /* meshwave packet_bytes; 0 = the library's default */
     uint32_t segment;           /* meshwave segment frames; 0 = the whole animation */
+    uint32_t levels;            /* meshwave wavelet levels; 0 = the profile's */
     const char *codecs;         /* NULL: all */
     double rmse[32]; int n_rmse;
     double keep[32]; int n_keep;

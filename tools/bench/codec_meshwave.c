@@ -13,9 +13,10 @@
  */
 static uint64_t header_topology_bytes(const uint8_t *p, size_t n)
 {
-    if (n < 13 || p[0] != MW_PACKET_HEADER || memcmp(p + 1, "meshwave", 8))
+    if (n < 14 || p[0] != MW_PACKET_HEADER || memcmp(p + 1, "meshwave", 8))
         return 0;
-    size_t at = 13; /* type, magic, version, profile, prefilter, order */
+    /* type, magic, version, profile, prefilter, order, levels (version 2) */
+    size_t at = p[9] >= 2 ? 14 : 13;
     for (int i = 0; i < 6; i++) { /* V, T, total frames, S, fps num, fps den */
         uint64_t v;
         size_t k = bench_varint_get(p + at, n - at, &v);
@@ -53,6 +54,8 @@ static int settings_for(const bench_config *c, const bench_input *in, mw_encoder
     s->total_frames = in->anim.num_frames;
     s->packet_bytes = (uint32_t)c->iparam;
     s->segment_frames = c->segment;
+    if (c->levels)
+        s->levels = c->levels;
     if (c->codec == &bench_codec_meshwave_effort1)
         s->effort = 1;
     fps_ratio(in->fps, &s->fps_num, &s->fps_den);

@@ -273,6 +273,9 @@ int bench_write_json(FILE *f, const bench_report *rep, const bench_options *o,
                     (unsigned long long)r->first_frame_bytes);
             json_num(f, "first_frame_ms", r->first_frame_ms, 1);
             json_num(f, "stallfree_kbps", r->stallfree_kbps, 1);
+            fprintf(f, "\"stallfree_frame\": %llu, \"stallfree_bytes\": %llu, ",
+                    (unsigned long long)r->stallfree_frame,
+                    (unsigned long long)r->stallfree_bytes);
             fprintf(f, "\"schedule_mismatch\": %llu, \"frames_decoded\": %llu",
                     (unsigned long long)r->schedule_mismatch,
                     (unsigned long long)r->frames_decoded);

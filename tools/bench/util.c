@@ -86,6 +86,7 @@ void bench_schedule(const bench_stream *s, const bench_input *in, const bench_op
     uint64_t done = 0;
     double rate = 0;
     r->first_frame_bytes = 0;
+    r->stallfree_frame = r->stallfree_bytes = 0;
     for (size_t i = 0; i < s->num_units && done < frames; i++) {
         uint64_t f = s->unit_frames[i];
         if (f > frames)
@@ -96,8 +97,11 @@ void bench_schedule(const bench_stream *s, const bench_input *in, const bench_op
             r->first_frame_bytes = s->unit_end[i];
         double t = o->startup_s + (double)done / fps;
         double need = (double)s->unit_end[i] / t;
-        if (need > rate)
+        if (need > rate) {
             rate = need;
+            r->stallfree_frame = done;
+            r->stallfree_bytes = s->unit_end[i];
+        }
         done = f;
     }
     if (done < frames) {

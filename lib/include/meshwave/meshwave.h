@@ -24,8 +24,10 @@ extern "C" {
 #define MW_VERSION_PATCH 0
 #define MW_VERSION_NUMBER (MW_VERSION_MAJOR * 10000 + MW_VERSION_MINOR * 100 + MW_VERSION_PATCH)
 
-/* Version of the .mwv bitstream this library writes. It reads this one only. */
-#define MW_FORMAT_VERSION 1
+/* Version of the .mwv bitstream this library writes. It reads this one and
+ * every earlier one back to MW_FORMAT_VERSION_OLDEST. */
+#define MW_FORMAT_VERSION 2
+#define MW_FORMAT_VERSION_OLDEST 1
 
 /* The library version as MW_VERSION_NUMBER computes it, and as "0.1.0". */
 MW_API unsigned mw_version_number(void);
@@ -87,11 +89,22 @@ typedef struct mw_encoder_settings {
                                  coder's prediction where that saves more bits than it costs
                                  error (about 5% smaller at the same error, about half the
                                  encoding speed) */
-    uint32_t reserved[7];     /* zero; room for new settings without an ABI break */
+    uint32_t levels;          /* wavelet levels of a segment's transform, 1..MW_MAX_LEVELS;
+                                 0 = the profile's (default profile MW_LEVELS_DEFAULT,
+                                 paper MW_MAX_LEVELS). Fewer levels keep every node's
+                                 support short (about 2^(levels+2) frames), so frames
+                                 complete soon after their bytes arrive; more reach
+                                 further in time (see doc/codec.md) */
+    uint32_t reserved[6];     /* zero; room for new settings without an ABI break */
 } mw_encoder_settings;
 
 /* The highest mw_encoder_settings.effort. */
 #define MW_EFFORT_MAX 1
+
+/* mw_encoder_settings.levels: MW_MAX_LEVELS analyses a segment all the way
+ * down to its four coarsest scaling functions (the published design). */
+#define MW_MAX_LEVELS 16
+#define MW_LEVELS_DEFAULT 2
 
 /* Fills *s with the defaults of the default profile. */
 MW_API void mw_encoder_default_settings(mw_encoder_settings *s);
@@ -204,6 +217,7 @@ typedef struct mw_stream_info {
     uint64_t total_frames;    /* 0 = unknown (live) */
     uint32_t segment_frames;  /* 0 = one segment */
     uint32_t fps_num, fps_den;
+    uint32_t levels;          /* wavelet levels per segment (version 1: MW_MAX_LEVELS) */
 } mw_stream_info;
 
 typedef struct mw_decoder mw_decoder;
