@@ -1055,13 +1055,14 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
    * Wavelet levels of each segment's transform. A node's support spans
    * about 2^(levels + 2) frames, and a frame is complete once every node
    * reaching it has arrived, so fewer levels let a receiver play sooner
-   * after the bytes arrive. 0 takes the profile's: 2 for the default
-   * profile (the smallest at equal error on our test data, doc/results.md),
-   * all 16 for the paper profile, as published.
+   * after the bytes arrive. 0 takes the profile's: 3 for the default
+   * profile (as small as any at equal error on our test data, the fastest
+   * to decode of those that play early, doc/results.md), all 16 for the
+   * paper profile, as published.
    */
   g_object_class_install_property (gobject_class, PROP_LEVELS,
       g_param_spec_uint ("levels", "Levels",
-          "Wavelet levels per segment (0 = the profile's: default 2, paper "
+          "Wavelet levels per segment (0 = the profile's: default 3, paper "
           "16, all); fewer make frames complete sooner", 0, MW_MAX_LEVELS, 0,
           flags));
 

@@ -283,6 +283,60 @@ static void test_small(void)
     }
 }
 
+/* Bytes a receiver needs before the first `frames` frames are complete. */
+static size_t bytes_until(const pktlist *pk, uint64_t frames)
+{
+    size_t b = 0;
+    for (size_t i = 0; i < pk->n; i++) {
+        b += pk->size[i];
+        if (pk->meta[i].frames_complete >= frames)
+            return b;
+    }
+    return b;
+}
+
+/* The number of wavelet levels: every depth decodes within the target and
+ * says it in the header; a shallow transform completes early frames after
+ * fewer bytes than the full one; and the setting is range-checked. */
+static void test_levels(void)
+{
+    size_t n = (size_t)cloth.num_vertices * 3 * cloth.num_frames;
+    float *out = malloc(n * sizeof(float));
+    static const uint32_t depths[] = {1, 2, 4, MW_MAX_LEVELS};
+    size_t early[4] = {0};
+    for (int i = 0; i < 4; i++) {
+        mw_encoder_settings s;
+        mw_encoder_default_settings(&s);
+        s.levels = depths[i];
+        char what[64];
+        snprintf(what, sizeof(what), "cloth default %u levels", depths[i]);
+        pktlist pk = {0};
+        mw_metrics m = roundtrip(&cloth, &s, &pk, out, what);
+        CHECKF(m.rmse_diag <= 1e-4, "%u levels: rmse/diag %g", depths[i], m.rmse_diag);
+        early[i] = bytes_until(&pk, 25);
+        mw_decoder *dec;
+        mw_stream_info info;
+        CHECK(mw_decoder_open(&dec, NULL) == MW_OK);
+        CHECK(mw_decoder_send_packet(dec, pk.data[0], pk.size[0]) == MW_OK);
+        CHECK(mw_decoder_get_info(dec, &info) == MW_OK && info.levels == depths[i] &&
+              info.format_version == MW_FORMAT_VERSION);
+        mw_decoder_close(&dec);
+        pktlist_free(&pk);
+    }
+    CHECKF(early[1] < early[3], "frame 25 needs %zu bytes with 2 levels, %zu with all", early[1],
+           early[3]);
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    CHECK(s.levels == MW_LEVELS_DEFAULT);
+    mw_encoder_paper_settings(&s);
+    CHECK(s.levels == MW_MAX_LEVELS);
+    s.levels = MW_MAX_LEVELS + 1;
+    mw_encoder *enc = NULL;
+    CHECK(mw_encoder_open(&enc, &s, cloth.num_vertices, cloth.triangles, cloth.num_triangles) ==
+          MW_EINVAL);
+    free(out);
+}
+
 int main(void)
 {
     if (make_cloth(&cloth, 400, 0) < 0) {
@@ -293,6 +347,7 @@ int main(void)
     test_small();
     test_default_cloth();
     test_paper_cloth();
+    test_levels();
     test_real_data();
     mw_anim_free(&cloth);
     return check_done();

@@ -215,31 +215,43 @@ static void check_chains(const mw_anim *a)
     CHECKF(memcmp(out, ref, n * sizeof(float)) == 0, "reordered chained packets decode differently");
     pktlist_free(&rev);
 
-    /* A lost packet with scaling nodes: every frame still comes (best
-     * effort), finite and near; the segments after its own are exact. */
-    size_t lost = first_nodes + 1;
-    for (; lost < pk.n && pk.meta[lost].segment == 0; lost++) {
+    /* A lost packet with scaling nodes, each of segment 0's in turn: every
+     * frame still comes (best effort), finite and near; the segments after
+     * its own are exact. The worst is early in the drape, where the only
+     * earlier reference is the one at frame 0 (measured at 3 levels: worst
+     * 0.057, mean 0.026 of the diagonal over the clip; a broken stand-in
+     * gives several times that). */
+    size_t later = (size_t)s.segment_frames * nvals, tried = 0;
+    double worst = 0, sum = 0;
+    int finite = 1, exact_after = 1;
+    for (size_t lost = first_nodes; lost < pk.n && pk.meta[lost].segment == 0; lost++) {
         uint8_t *lf = nodes_flags(pk.data[lost], pk.size[lost]);
-        if (lf && (*lf & 1))
-            break;
+        if (!lf || !(*lf & 1))
+            continue;
+        pktlist drop = {0};
+        for (size_t i = 0; i < pk.n; i++)
+            if (i != lost)
+                pktlist_push(&drop, &pk.meta[i]);
+        CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames,
+                             a->num_vertices, &nf) == 0);
+        CHECK(nf == a->num_frames);
+        for (size_t i = 0; i < n; i++)
+            finite &= isfinite(out[i]) != 0;
+        mw_metrics m = compare_frames(a, out);
+        worst = m.rmse_diag > worst ? m.rmse_diag : worst;
+        sum += m.rmse_diag;
+        tried++;
+        exact_after &= memcmp(out + later, ref + later, (n - later) * sizeof(float)) == 0;
+        pktlist_free(&drop);
     }
-    CHECKF(lost < pk.n && pk.meta[lost].segment == 0, "segment 0 has no chained packet");
-    pktlist drop = {0};
-    for (size_t i = 0; i < pk.n; i++)
-        if (i != lost)
-            pktlist_push(&drop, &pk.meta[i]);
-    CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames, a->num_vertices, &nf) == 0);
-    CHECK(nf == a->num_frames);
-    int finite = 1;
-    for (size_t i = 0; i < n; i++)
-        finite &= isfinite(out[i]) != 0;
+    CHECKF(tried >= 3, "segment 0 has %zu chained packets", tried);
     CHECK(finite);
-    mw_metrics m = compare_frames(a, out);
-    CHECKF(m.rmse_diag < 2e-2, "one lost chained packet: rmse/diag %g", m.rmse_diag);
-    size_t later = (size_t)s.segment_frames * nvals;
-    CHECKF(memcmp(out + later, ref + later, (n - later) * sizeof(float)) == 0,
-           "a loss in segment 0 changed later segments");
-    pktlist_free(&drop);
+    CHECKF(exact_after, "a loss in segment 0 changed later segments");
+    CHECKF(worst < 0.1 && sum / (double)(tried ? tried : 1) < 0.04,
+           "one lost chained packet: rmse/diag worst %g, mean %g over %zu", worst,
+           sum / (double)(tried ? tried : 1), tried);
+    printf("one lost chained packet of segment 0 (%zu tried): rmse/diag worst %.3g, mean %.3g\n",
+           tried, worst, sum / (double)(tried ? tried : 1));
 
     /* The first NODES packet of a segment has no reference: chained, it is
      * corrupt, and so is a flag bit the format does not define. */

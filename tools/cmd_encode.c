@@ -33,7 +33,7 @@ static const char encode_help[] =
     "  --order NAME          time (frames complete in order; default), depth-first (the\n"
     "                        paper's), progressive (coarse to fine over each segment)\n"
     "  --segment FRAMES      frames per independent tree (0 = one tree; default)\n"
-    "  --levels N            wavelet levels per segment, 1..16 (default profile: 2, paper:\n"
+    "  --levels N            wavelet levels per segment, 1..16 (default profile: 3, paper:\n"
     "                        16 = all). A node spans about 2^(N+2) frames: fewer levels\n"
     "                        make frames complete sooner after their bytes arrive\n"
     "  --packet-bytes N      aim for packets of about N bytes (default: about 16 a\n"

@@ -68,6 +68,12 @@ variant rate 1 --bpfv 2
 variant paper 1 --profile paper
 variant paper-accel 1 --profile paper --prefilter acceleration --keep 0.2
 variant fps 1e-3 --fps 30000/1001
+variant levels 1e-3 --levels 5
+run 0 "$MW" info "$T/levels.mwv" --json
+cp "$T/out" "$T/levels-info.json"
+check "$T/levels-info.json" "j['levels'] == 5 and j['format_version'] == 2" "--levels 5"
+run 2 "$MW" encode "$T/cloth.pc2" -o "$T/bad.mwv" --levels 0
+run 2 "$MW" encode "$T/cloth.pc2" -o "$T/bad.mwv" --levels 17
 run 0 "$MW" info "$T/fps.mwv" --json
 cp "$T/out" "$T/fps-info.json"
 check "$T/fps-info.json" "(j['fps_num'], j['fps_den']) == (30000, 1001)" "--fps 30000/1001"

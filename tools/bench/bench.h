@@ -28,6 +28,8 @@ typedef struct bench_stream {
     uint64_t *unit_frames;  /* frames complete once units 0..i have arrived */
     uint64_t topology_bytes;/* bytes that code the triangles, not positions */
     int topology_exact;     /* 1 when topology_bytes was measured exactly */
+    int topology_spread;    /* 1: topology_bytes are spread evenly over the units
+                               (Draco's per-frame connectivity); 0: all in the first */
     double param_extra;     /* codec-specific figure kept with the stream */
 } bench_stream;
 
@@ -129,7 +131,9 @@ typedef struct bench_result {
     double enc_mem_mib, dec_mem_mib; /* growth above the phase's starting RSS */
     uint64_t first_frame_bytes; /* bytes before frame 0 is complete */
     double first_frame_ms;      /* the same at --bandwidth */
-    double stallfree_kbps;      /* lowest rate that never stalls after the startup delay */
+    double stallfree_kbps;      /* lowest rate that never stalls after the startup delay,
+                                   counting positions only (as the size does) */
+    double stallfree_all_kbps;  /* the same counting every byte, topology included */
     uint64_t stallfree_frame;   /* the frame that sets it (the tightest deadline) */
     uint64_t stallfree_bytes;   /* bytes needed before that frame is complete */
     uint64_t schedule_mismatch;

@@ -70,6 +70,7 @@ static int dr_encode(void *state, const bench_config *c, const bench_input *in,
         uint8_t len[10];
         out->topology_bytes = (uint64_t)(k + (long)bench_varint_put(len, (uint64_t)k)) * a->num_frames;
         out->param_extra = (double)k;
+        out->topology_spread = 1;
     }
     out->topology_exact = 0;
     return 0;

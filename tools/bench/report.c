@@ -133,8 +133,8 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
                 (double)a->num_vertices * a->num_frames * 12.0 / 1048576.0, in->zstd_level);
         fprintf(f, "| codec | setting | bytes | bpfv | bpfv all | KG %% | RMSE/diag | max/diag "
                    "| enc MVF/s | dec MVF/s | peak RSS MiB | enc +MiB | dec +MiB "
-                   "| frame 0 bytes | frame 0 ms | stall-free kbit/s |\n");
-        fprintf(f, "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+                   "| frame 0 bytes | frame 0 ms | stall-free kbit/s | stall-free all |\n");
+        fprintf(f, "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
         for (size_t i = 0; i < rep->num_rows; i++) {
             const bench_row *row = &rep->rows[i];
             if (row->input != in)
@@ -142,7 +142,7 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
             const bench_result *r = &row->result;
             fprintf(f, "| %s | %s |", row->config.codec->name, row->config.setting);
             if (!r->ok) {
-                fprintf(f, " failed: %s ||||||||||||||\n", r->error);
+                fprintf(f, " failed: %s |||||||||||||||\n", r->error);
                 continue;
             }
             fprintf(f, " %llu | %.4f | %.4f |", (unsigned long long)r->bytes_total, r->bpfv,
@@ -158,6 +158,7 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
             fprintf(f, " %llu |", (unsigned long long)r->first_frame_bytes);
             md_num(f, " %.1f |", r->first_frame_ms);
             md_num(f, " %.1f |", r->stallfree_kbps);
+            md_num(f, " %.1f |", r->stallfree_all_kbps);
             fprintf(f, "\n");
         }
         fprintf(f, "\n");
@@ -165,7 +166,9 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
     fprintf(f, "bpfv counts positions only: meshwave without the header's coded triangles "
                "(read from the header as doc/format.md lays it out), Draco without an "
                "estimate of its per-frame connectivity (a frame with all vertices at one "
-               "point); \"bpfv all\" counts every byte. doc/bench.md explains every column.\n");
+               "point); \"bpfv all\" counts every byte. The stall-free rate counts positions "
+               "the same way, \"stall-free all\" every byte. doc/bench.md explains every "
+               "column.\n");
 }
 
 static void json_str(FILE *f, const char *s)
@@ -273,6 +276,7 @@ int bench_write_json(FILE *f, const bench_report *rep, const bench_options *o,
                     (unsigned long long)r->first_frame_bytes);
             json_num(f, "first_frame_ms", r->first_frame_ms, 1);
             json_num(f, "stallfree_kbps", r->stallfree_kbps, 1);
+            json_num(f, "stallfree_all_kbps", r->stallfree_all_kbps, 1);
             fprintf(f, "\"stallfree_frame\": %llu, \"stallfree_bytes\": %llu, ",
                     (unsigned long long)r->stallfree_frame,
                     (unsigned long long)r->stallfree_bytes);

@@ -61,6 +61,7 @@ void bs_reset(bench_stream *s)
     s->num_units = 0;
     s->topology_bytes = 0;
     s->topology_exact = 0;
+    s->topology_spread = 0;
     s->param_extra = 0;
 }
 
@@ -72,46 +73,64 @@ void bs_free(bench_stream *s)
     memset(s, 0, sizeof *s);
 }
 
-/*
- * Bytes arrive at a constant rate B from t = 0; frame k is shown at
- * startup + k / fps and needs every byte up to the unit that completes it.
- * The lowest B that never stalls is max_k need(k) / (startup + k / fps).
- * Within the frames one unit completes, the earliest is the binding one.
- */
-void bench_schedule(const bench_stream *s, const bench_input *in, const bench_options *o,
-                    bench_result *r)
+/* Bytes of unit 0 .. i that code the topology rather than positions. */
+static uint64_t topology_before(const bench_stream *s, size_t i)
 {
-    uint64_t frames = in->anim.num_frames;
-    double fps = in->fps > 0 ? in->fps : 25.0;
+    if (s->topology_spread)
+        return s->num_units ? s->topology_bytes * (i + 1) / s->num_units : 0;
+    return s->topology_bytes < s->unit_end[i] ? s->topology_bytes : s->unit_end[i];
+}
+
+/* The lowest rate that never stalls, counting every byte or positions
+ * only; *frame and *bytes say where it binds. */
+static double stallfree(const bench_stream *s, uint64_t frames, double fps, double startup,
+                        int positions_only, uint64_t *frame, uint64_t *bytes)
+{
     uint64_t done = 0;
     double rate = 0;
-    r->first_frame_bytes = 0;
-    r->stallfree_frame = r->stallfree_bytes = 0;
     for (size_t i = 0; i < s->num_units && done < frames; i++) {
         uint64_t f = s->unit_frames[i];
         if (f > frames)
             f = frames;
         if (f <= done)
             continue;
-        if (done == 0)
-            r->first_frame_bytes = s->unit_end[i];
-        double t = o->startup_s + (double)done / fps;
-        double need = (double)s->unit_end[i] / t;
-        if (need > rate) {
-            rate = need;
-            r->stallfree_frame = done;
-            r->stallfree_bytes = s->unit_end[i];
+        uint64_t need = s->unit_end[i] - (positions_only ? topology_before(s, i) : 0);
+        double t = startup + (double)done / fps;
+        if ((double)need / t > rate) {
+            rate = (double)need / t;
+            *frame = done;
+            *bytes = need;
         }
         done = f;
     }
-    if (done < frames) {
-        /* Some frames never complete by the schedule: no rate is enough. */
-        r->stallfree_kbps = INFINITY;
-        if (r->first_frame_bytes == 0)
-            r->first_frame_bytes = s->size;
-    } else {
-        r->stallfree_kbps = rate * 8.0 / 1000.0;
-    }
+    /* Some frames never complete by the schedule: no rate is enough. */
+    return done < frames ? INFINITY : rate * 8.0 / 1000.0;
+}
+
+/*
+ * Bytes arrive at a constant rate B from t = 0; frame k is shown at
+ * startup + k / fps and needs every byte up to the unit that completes it.
+ * The lowest B that never stalls is max_k need(k) / (startup + k / fps).
+ * Within the frames one unit completes, the earliest is the binding one.
+ * The target figure counts positions only, as the size does: a per-frame
+ * peer's stream holds no topology, and meshwave's header holds all of it.
+ */
+void bench_schedule(const bench_stream *s, const bench_input *in, const bench_options *o,
+                    bench_result *r)
+{
+    uint64_t frames = in->anim.num_frames;
+    double fps = in->fps > 0 ? in->fps : 25.0;
+    uint64_t f_all = 0, b_all = 0;
+    r->stallfree_frame = r->stallfree_bytes = 0;
+    r->stallfree_kbps = stallfree(s, frames, fps, o->startup_s, 1, &r->stallfree_frame,
+                                  &r->stallfree_bytes);
+    r->stallfree_all_kbps = stallfree(s, frames, fps, o->startup_s, 0, &f_all, &b_all);
+    r->first_frame_bytes = s->size;
+    for (size_t i = 0; i < s->num_units; i++)
+        if (s->unit_frames[i] > 0) {
+            r->first_frame_bytes = s->unit_end[i];
+            break;
+        }
     r->first_frame_ms = (double)r->first_frame_bytes * 8.0 / (o->bandwidth_kbps * 1000.0) * 1000.0;
 }
 

@@ -104,7 +104,7 @@ typedef struct mw_encoder_settings {
 /* mw_encoder_settings.levels: MW_MAX_LEVELS analyses a segment all the way
  * down to its four coarsest scaling functions (the published design). */
 #define MW_MAX_LEVELS 16
-#define MW_LEVELS_DEFAULT 2
+#define MW_LEVELS_DEFAULT 3
 
 /* Fills *s with the defaults of the default profile. */
 MW_API void mw_encoder_default_settings(mw_encoder_settings *s);
