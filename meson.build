@@ -1,5 +1,5 @@
 project('meshwave', 'c',
-  version : '0.1.0',
+  version : '0.2.0',
   license : 'BSD-2-Clause',
   meson_version : '>= 0.63',
   default_options : ['c_std=c11', 'warning_level=3', 'buildtype=debugoptimized',

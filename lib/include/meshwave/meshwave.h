@@ -20,7 +20,7 @@ extern "C" {
 #endif
 
 #define MW_VERSION_MAJOR 0
-#define MW_VERSION_MINOR 1
+#define MW_VERSION_MINOR 2
 #define MW_VERSION_PATCH 0
 #define MW_VERSION_NUMBER (MW_VERSION_MAJOR * 10000 + MW_VERSION_MINOR * 100 + MW_VERSION_PATCH)
 
@@ -29,7 +29,7 @@ extern "C" {
 #define MW_FORMAT_VERSION 2
 #define MW_FORMAT_VERSION_OLDEST 1
 
-/* The library version as MW_VERSION_NUMBER computes it, and as "0.1.0". */
+/* The library version as MW_VERSION_NUMBER computes it, and as "0.2.0". */
 MW_API unsigned mw_version_number(void);
 MW_API const char *mw_version_string(void);
 
@@ -218,6 +218,8 @@ typedef struct mw_stream_info {
     uint32_t segment_frames;  /* 0 = one segment */
     uint32_t fps_num, fps_den;
     uint32_t levels;          /* wavelet levels per segment (version 1: MW_MAX_LEVELS) */
+    uint32_t reserved[7];     /* zero; room for more without an ABI break (0.2.0 added
+                                 levels and this; 0.1.0 callers must be rebuilt) */
 } mw_stream_info;
 
 typedef struct mw_decoder mw_decoder;
