@@ -27,6 +27,11 @@ lib_sources = files(
 lib_inc = include_directories('include')
 
 lib_args = ['-DMW_BUILDING_LIBRARY']
+# A fuzzing build instruments the library too, so that the fuzzer sees the
+# decoder's coverage and not only its own driver's.
+if get_option('fuzzing')
+  lib_args += '-fsanitize=fuzzer-no-link'
+endif
 if cc.has_header_symbol('sys/mman.h', 'MADV_HUGEPAGE', prefix : '#define _DEFAULT_SOURCE')
   lib_args += '-DMW_HAVE_MADV_HUGEPAGE'
 endif

@@ -173,6 +173,8 @@ typedef struct source {
     mw_decoder *dec;
     mw_stream_info info;
     int have_info;
+    uint8_t *stream_header;  /* the stream's header packet, to tell a repeat from a new stream */
+    size_t stream_header_size;
     int ended;               /* mw_decoder_end called */
     uint64_t complete_at_end;
     int warned;

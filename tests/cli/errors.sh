@@ -79,4 +79,17 @@ err_has "warning"
 # The same stream cut short (not by --truncate) is an error with wait.
 head -c $(( $(filesize "$T/cloth.mwv") - 3 )) "$T/cloth.mwv" >"$T/cut.mwv"
 bad_input cut.mwv decode "$T/cut.mwv" -o "$T/cut.pc2"
+
+# Two streams cat'ed into one file (another mesh, another header): an error
+# naming where the second starts, for decode and for info, not a crash or
+# frames of the wrong size. The same stream twice is one stream repeated.
+run 0 "$MW" simulate cloth -o "$T/other.pc2" --frames 10 --resolution 900
+run 0 "$MW" encode "$T/other.pc2" -o "$T/other.mwv"
+cat "$T/cloth.mwv" "$T/other.mwv" >"$T/two.mwv"
+bad_input two.mwv decode "$T/two.mwv" -o "$T/two.pc2"
+err_has "second stream starts at byte $(filesize "$T/cloth.mwv")"
+bad_input two.mwv info --schedule "$T/two.mwv"
+err_has "second stream"
+cat "$T/cloth.mwv" "$T/cloth.mwv" >"$T/twice.mwv"
+run 0 "$MW" info "$T/twice.mwv"
 echo ok

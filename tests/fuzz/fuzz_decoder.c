@@ -24,6 +24,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (mw_decoder_open(&dec, &s) < 0)
         return 0;
     float *frame = NULL;
+    uint32_t frame_vertices = 0;
     size_t pos = 0;
     while (pos < size) {
         const uint8_t *payload;
@@ -31,15 +32,33 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int r = mw_record_parse(data + pos, size - pos, &payload, &n, &used);
         if (r == MW_EAGAIN)
             break;
+        if (r < 0 && size - pos >= MW_RECORD_OVERHEAD && data[pos] == 'M' && data[pos + 1] == 'W') {
+            /* A record whose CRC does not match: its packet goes to the
+             * decoder anyway, so that mutations reach the packet parsers
+             * rather than stopping at the file's checksum. */
+            uint32_t len = (uint32_t)data[pos + 2] | (uint32_t)data[pos + 3] << 8 |
+                           (uint32_t)data[pos + 4] << 16 | (uint32_t)data[pos + 5] << 24;
+            if (len >= 1 && len <= size - pos - MW_RECORD_OVERHEAD) {
+                payload = data + pos + 6;
+                n = len;
+                used = (size_t)len + MW_RECORD_OVERHEAD;
+                r = MW_OK;
+            }
+        }
         if (r < 0) {
             pos++;
             continue;
         }
         pos += used;
         mw_decoder_send_packet(dec, payload, n);
+        /* A different header starts a new stream, which may have more
+         * vertices: the frame buffer follows the stream's size. */
         mw_stream_info info;
-        if (!frame && mw_decoder_get_info(dec, &info) == MW_OK)
+        if (mw_decoder_get_info(dec, &info) == MW_OK && info.num_vertices > frame_vertices) {
+            free(frame);
             frame = malloc((size_t)info.num_vertices * 3 * sizeof(float));
+            frame_vertices = frame ? info.num_vertices : 0;
+        }
         if (frame) {
             uint64_t f;
             int guard = 0;
