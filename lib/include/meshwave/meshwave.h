@@ -252,8 +252,10 @@ typedef enum mw_frame_mode {
 } mw_frame_mode;
 
 /*
- * Writes the next frame in display order into xyz (3 * num_vertices floats)
- * and its number into *frame. Returns MW_OK, MW_EAGAIN when the frame is not
+ * Writes the next frame in display order into xyz (3 * num_vertices floats
+ * of the current stream: a header that differs from the one held starts a
+ * new stream, whose vertex count may differ, so re-read mw_decoder_get_info
+ * after sending a header) and its number into *frame. Returns MW_OK, MW_EAGAIN when the frame is not
  * complete (COMPLETE) or not known yet, MW_EEOF after the last frame of a
  * stream that ended.
  */
