@@ -52,7 +52,8 @@ int mw_header_read(const uint8_t *data, size_t size, mw_header *h)
     uint64_t fn = mw_read_varint(&r), fd = mw_read_varint(&r);
     uint64_t tsize = mw_read_varint(&r);
     if (r.error || profile > MW_PROFILE_PAPER || pf > MW_PREFILTER_ACCELERATION ||
-        order > MW_ORDER_PROGRESSIVE || levels < 1 || levels > MW_MAX_LEVELS || nv == 0 || nv > UINT32_MAX || nt > UINT32_MAX ||
+        order > MW_ORDER_PROGRESSIVE || levels < 1 || levels > MW_MAX_LEVELS ||
+        nv == 0 || nv > UINT32_MAX || nt > UINT32_MAX ||
         total > MW_MAX_TOTAL_FRAMES || seg > MW_MAX_SEGMENT_FRAMES ||
         fn == 0 || fd == 0 || fn > UINT32_MAX || fd > UINT32_MAX || tsize > mw_reader_left(&r))
         return MW_ECORRUPT;
