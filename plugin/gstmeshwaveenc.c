@@ -1056,9 +1056,9 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
    * about 2^(levels + 2) frames, and a frame is complete once every node
    * reaching it has arrived, so fewer levels let a receiver play sooner
    * after the bytes arrive. 0 takes the profile's: 3 for the default
-   * profile (as small as any at equal error on our test data, the fastest
-   * to decode of those that play early, doc/results.md), all 16 for the
-   * paper profile, as published.
+   * profile (close to the smallest depth on each of our test inputs, and
+   * the fastest to decode of those that play early, doc/results.md), all
+   * 16 for the paper profile, as published.
    */
   g_object_class_install_property (gobject_class, PROP_LEVELS,
       g_param_spec_uint ("levels", "Levels",
