@@ -924,10 +924,12 @@ static int pending_add(mw_decoder *d, const uint8_t *data, size_t size)
     mw_packet_head p;
     if (mw_packet_head_read(data, size, d->h.version, &p) < 0)
         return MW_ECORRUPT;
-    if (size > MAX_PENDING_BYTES / 2) /* too big to keep: decode it as it is */
+    /* A quarter of the caller's memory bound at most, and 64 MiB. */
+    size_t cap = d->s.max_memory / 4 < MAX_PENDING_BYTES ? (size_t)(d->s.max_memory / 4)
+                                                         : MAX_PENDING_BYTES;
+    if (size > cap / 2) /* too big to keep: decode it as it is */
         return take_packet(d, data, size, 1, NULL);
-    while (d->npending &&
-           (d->npending == MAX_PENDING || d->pending_bytes + size > MAX_PENDING_BYTES)) {
+    while (d->npending && (d->npending == MAX_PENDING || d->pending_bytes + size > cap)) {
         unsigned first = 0;
         for (unsigned i = 1; i < d->npending; i++)
             if (d->pending[i].first_frame < d->pending[first].first_frame)

@@ -199,7 +199,10 @@ MW_API void mw_encoder_close(mw_encoder **enc);
 typedef struct mw_decoder_settings {
     uint32_t max_vertices;   /* reject streams with more vertices; default 1 << 22 */
     uint32_t max_triangles;  /* default 1 << 23 */
-    uint64_t max_memory;     /* bytes of coefficients held at once; default 1 GiB */
+    uint64_t max_memory;     /* bytes of coefficients held at once; default 1 GiB. Besides
+                                these the decoder holds a few frames, 8 reference nodes
+                                (3 * V int32 each) and chained packets waiting for their
+                                reference, at most a quarter of this and 64 MiB */
     uint32_t reserved[8];
 } mw_decoder_settings;
 
