@@ -256,6 +256,7 @@ static void check_chains(const mw_anim *a)
     /* The first NODES packet of a segment has no reference: chained, it is
      * corrupt, and so is a flag bit the format does not define. */
     uint8_t *f = nodes_flags(pk.data[first_nodes], pk.size[first_nodes]);
+    CHECKF(f && *f == 0, "the first NODES packet is chained or has no flags byte");
     mw_decoder *dec;
     CHECK(mw_decoder_open(&dec, NULL) == MW_OK);
     CHECK(mw_decoder_send_packet(dec, pk.data[0], pk.size[0]) == MW_OK);
