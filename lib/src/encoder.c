@@ -358,6 +358,61 @@ static size_t exact_stride(const mw_encoder *e, size_t max_values)
     return stride;
 }
 
+/* Fills err (count x EXACT_BLOCK, node by node) with the coefficient errors
+ * of sampled channels k0 .. k0 + nb - 1, zeros past nb. */
+typedef void (*error_fill)(const mw_encoder *e, const void *ctx, size_t k0, size_t nb,
+                           double *err);
+
+/* The RMS vertex error of ns sampled channels, EXACT_BLOCK at a time
+ * through block_sse, scaled to the nch channels of nvr vertices they stand
+ * for. INFINITY when out of memory. */
+static double sampled_rmse(const mw_encoder *e, size_t ns, size_t nch, uint32_t nvr,
+                           error_fill fill, const void *ctx)
+{
+    const mw_layout *L = &e->layout;
+    double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
+    double *sq = malloc((size_t)L->n * EXACT_BLOCK * sizeof(*sq));
+    if (!err || !sq) {
+        free(err);
+        free(sq);
+        return INFINITY;
+    }
+    double sse = 0;
+    for (size_t k0 = 0; k0 < ns; k0 += EXACT_BLOCK) {
+        size_t nb = ns - k0 < EXACT_BLOCK ? ns - k0 : EXACT_BLOCK;
+        fill(e, ctx, k0, nb, err);
+        sse += block_sse(e, err, nb, sq);
+    }
+    free(err);
+    free(sq);
+    /* Scale the sample to all the channels, then per vertex and frame. */
+    double total = sse * (double)nch / (double)ns;
+    return sqrt(total / ((double)nvr * L->n));
+}
+
+typedef struct rounding_ctx {
+    size_t stride;
+    double base, threshold;
+} rounding_ctx;
+
+/* The rounding errors of every stride-th channel of the rows, quantised
+ * with base. */
+static void fill_rounding(const mw_encoder *e, const void *ctx, size_t k0, size_t nb, double *err)
+{
+    const rounding_ctx *x = ctx;
+    const mw_layout *L = &e->layout;
+    for (uint32_t i = 0; i < L->count; i++) {
+        const float *row = e->buf + (size_t)i * e->nch + k0 * x->stride;
+        double step = node_step(e, x->base, i), *er = err + (size_t)i * EXACT_BLOCK;
+        for (size_t b = 0; b < nb; b++) {
+            double v = row[b * x->stride];
+            er[b] = v - quantize_value(e, v, step, x->threshold) * step;
+        }
+        for (size_t b = nb; b < EXACT_BLOCK; b++)
+            er[b] = 0;
+    }
+}
+
 /* The exact RMS vertex error that quantising with base would give, on a
  * sample of the channels: each channel's error signal is synthesised frame
  * by frame from its coefficients' rounding errors, through the inverse
@@ -366,39 +421,25 @@ static size_t exact_stride(const mw_encoder *e, size_t max_values)
  * a time. */
 static double exact_rmse(const mw_encoder *e, double base, double threshold)
 {
-    const mw_layout *L = &e->layout;
     /* All channels when that is cheap, else a sample within a fixed budget. */
-    size_t stride = exact_stride(e, 0);
-    size_t sampled = (e->nch + stride - 1) / stride, n = L->n;
-    double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
-    double *sq = malloc(n * EXACT_BLOCK * sizeof(*sq));
-    if (!err || !sq) {
-        free(err);
-        free(sq);
-        return INFINITY;
-    }
-    double sse = 0;
-    for (size_t s0 = 0; s0 < sampled; s0 += EXACT_BLOCK) {
-        size_t nb = sampled - s0 < EXACT_BLOCK ? sampled - s0 : EXACT_BLOCK;
-        for (uint32_t i = 0; i < L->count; i++) {
-            const float *row = e->buf + (size_t)i * e->nch + s0 * stride;
-            double step = node_step(e, base, i), *er = err + (size_t)i * EXACT_BLOCK;
-            for (size_t b = 0; b < nb; b++) {
-                double v = row[b * stride];
-                er[b] = v - quantize_value(e, v, step, threshold) * step;
-            }
-            for (size_t b = nb; b < EXACT_BLOCK; b++)
-                er[b] = 0;
-        }
-        sse += block_sse(e, err, nb, sq);
-    }
-    free(err);
-    free(sq);
-    /* Scale the sample to all 3V channels, then per vertex and frame. */
-    double total = sse * (double)e->nch / (double)sampled;
-    return sqrt(total / ((double)e->topo.nv * L->n));
+    rounding_ctx x = {exact_stride(e, 0), base, threshold};
+    size_t sampled = (e->nch + x.stride - 1) / x.stride;
+    return sampled_rmse(e, sampled, e->nch, e->topo.nv, fill_rounding, &x);
 }
 
+typedef struct kept_ctx {
+    const float *errs; /* count x ns */
+    size_t ns;
+} kept_ctx;
+
+/* Errors kept by predictive_pass, ns of every node. */
+static void fill_kept(const mw_encoder *e, const void *ctx, size_t k0, size_t nb, double *err)
+{
+    const kept_ctx *x = ctx;
+    for (uint32_t i = 0; i < e->layout.count; i++)
+        for (size_t b = 0; b < EXACT_BLOCK; b++)
+            err[(size_t)i * EXACT_BLOCK + b] = b < nb ? x->errs[(size_t)i * x->ns + k0 + b] : 0;
+}
 
 /* One pass of the predictive quantiser at base over vertex positions
  * 0 .. nvr - 1: the exact RMS vertex error on the channels every
@@ -424,25 +465,8 @@ static double predictive_pass(mw_encoder *e, double base, double lambda, int sto
             e->nonzero[i] = any != 0;
         }
     }
-    double *err = malloc(((size_t)L->count + 1) * EXACT_BLOCK * sizeof(*err));
-    double *sq = malloc((size_t)L->n * EXACT_BLOCK * sizeof(*sq));
-    if (!err || !sq) {
-        free(err);
-        free(sq);
-        return INFINITY;
-    }
-    double sse = 0;
-    for (size_t k0 = 0; k0 < ns; k0 += EXACT_BLOCK) {
-        size_t nb = ns - k0 < EXACT_BLOCK ? ns - k0 : EXACT_BLOCK;
-        for (uint32_t i = 0; i < L->count; i++)
-            for (size_t b = 0; b < EXACT_BLOCK; b++)
-                err[(size_t)i * EXACT_BLOCK + b] = b < nb ? errs[(size_t)i * ns + k0 + b] : 0;
-        sse += block_sse(e, err, nb, sq);
-    }
-    free(err);
-    free(sq);
-    double total = sse * (double)nch / (double)ns;
-    return sqrt(total / ((double)nvr * L->n));
+    kept_ctx x = {errs, ns};
+    return sampled_rmse(e, ns, nch, nvr, fill_kept, &x);
 }
 
 /* ---- packets of one segment ---- */
