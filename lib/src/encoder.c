@@ -7,7 +7,8 @@
  * of a few nodes each. The buffer is reused in place for the coefficients
  * (one row per node, in transmission order), then for their quantised
  * values, which the packets are coded from directly, so encoder memory is
- * about V x segment length, never more than the raw input.
+ * about V x segment length: the raw frames of a segment (or its node rows,
+ * a few more than its frames) plus the coder's work buffers.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -987,10 +988,10 @@ int mw_encoder_send_frame(mw_encoder *e, const float *xyz)
         if (!isfinite(xyz[i]))
             return MW_EINVAL;
     if (e->nbuf >= e->buf_rows) {
-        /* Room for the frames and for the node rows of a full segment, a
-         * few more: growing it later would copy it (realloc does not always
-         * move pages). An animation of unknown length grows. */
-        size_t rows = (size_t)e->seg_len + 8;
+        /* Room for the frames and for the node rows of a full segment,
+         * whichever is more: growing it later would copy it (realloc does
+         * not always move pages). An animation of unknown length grows. */
+        size_t rows = (size_t)e->seg_len;
         if (e->s.total_frames == 0 && e->s.segment_frames == 0) {
             rows = e->buf_rows ? e->buf_rows * 2 : 256;
         } else {
