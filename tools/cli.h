@@ -119,6 +119,8 @@ typedef struct mwv_reader {
     int eof;        /* no more bytes: end of file or limit */
     int limited;    /* the limit, not the file, ended the input */
     int ioerr;
+    uint8_t *header;    /* the first header packet, to tell a repeat from a new stream */
+    size_t header_size;
 } mwv_reader;
 
 typedef enum mwv_status {
@@ -127,7 +129,9 @@ typedef enum mwv_status {
     MWV_CUT,        /* the input ends inside a record */
     MWV_BAD,        /* the bytes at pos are not a valid record */
     MWV_IOERR,      /* reading failed (errno) */
-    MWV_NOMEM
+    MWV_NOMEM,
+    MWV_NEWSTREAM   /* a header unlike the first: another stream (files cat'ed
+                       together) starts at the record just read */
 } mwv_status;
 
 /* Opens path ("-" = stdin); uses at most limit bytes. Prints and returns CLI_FAIL on error. */
@@ -173,8 +177,6 @@ typedef struct source {
     mw_decoder *dec;
     mw_stream_info info;
     int have_info;
-    uint8_t *stream_header;  /* the stream's header packet, to tell a repeat from a new stream */
-    size_t stream_header_size;
     int ended;               /* mw_decoder_end called */
     uint64_t complete_at_end;
     int warned;

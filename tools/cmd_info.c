@@ -93,8 +93,6 @@ int cmd_info(int argc, char **argv)
     mw_stream_info info;
     int have_info = 0;
     float *scratch = NULL;
-    uint8_t *first_header = NULL;
-    size_t first_header_size = 0;
     step *steps = NULL;
     size_t nsteps = 0, capsteps = 0;
     uint64_t counts[4] = {0, 0, 0, 0}, packets = 0, last_frame_end = 0;
@@ -122,6 +120,11 @@ int cmd_info(int argc, char **argv)
                           (unsigned long long)at);
             goto done;
         }
+        if (st == MWV_NEWSTREAM) {
+            cli_error("%s: a second stream starts at byte %llu; one file holds one stream",
+                      rd.name, (unsigned long long)at);
+            goto done;
+        }
         if (st == MWV_CUT) {
             cli_error("%s: truncated: the record at byte %llu is cut short", rd.name,
                       (unsigned long long)at);
@@ -138,19 +141,6 @@ int cmd_info(int argc, char **argv)
             cli_error("%s: packet at byte %llu: %s", rd.name, (unsigned long long)at,
                       mw_strerror(e));
             goto done;
-        }
-        /* Another header's bytes: a second stream (files cat'ed together). */
-        if (pi.type == MW_PACKET_HEADER) {
-            if (first_header &&
-                (size != first_header_size || memcmp(payload, first_header, size) != 0)) {
-                cli_error("%s: a second stream starts at byte %llu; one file holds one stream",
-                          rd.name, (unsigned long long)at);
-                goto done;
-            }
-            if (!first_header && (first_header = malloc(size)) != NULL) {
-                memcpy(first_header, payload, size);
-                first_header_size = size;
-            }
         }
         packets++;
         if ((unsigned)pi.type < 4)
@@ -274,7 +264,6 @@ int cmd_info(int argc, char **argv)
 done:
     free(steps);
     free(scratch);
-    free(first_header);
     mw_decoder_close(&dec);
     mwv_close(&rd);
     return status;

@@ -47,6 +47,8 @@ void mwv_close(mwv_reader *r)
     r->f = NULL;
     free(r->buf);
     r->buf = NULL;
+    free(r->header);
+    r->header = NULL;
 }
 
 /* Reads up to one more chunk; returns the bytes added, 0 at the end, -1 on error. */
@@ -106,6 +108,19 @@ mwv_status mwv_next(mwv_reader *r, const uint8_t **payload, size_t *size,
                 r->start += consumed;
                 r->pos += consumed;
                 *record_end = r->pos;
+                /* Its frames would not follow this stream's, and may be of
+                 * another size: one file holds one stream. */
+                if (*size && (*payload)[0] == MW_PACKET_HEADER) {
+                    if (r->header && (*size != r->header_size ||
+                                      memcmp(*payload, r->header, *size) != 0))
+                        return MWV_NEWSTREAM;
+                    if (!r->header) {
+                        if (!(r->header = malloc(*size)))
+                            return MWV_NOMEM;
+                        memcpy(r->header, *payload, *size);
+                        r->header_size = *size;
+                    }
+                }
                 return MWV_RECORD;
             }
             if (e != MW_EAGAIN)

@@ -263,21 +263,6 @@ static int mwv_pump(source *s)
         mwv_status st = mwv_next(&s->rd, &payload, &size, &end);
         switch (st) {
         case MWV_RECORD: {
-            /* A header that is not the first one's bytes starts another
-             * stream (files cat'ed together): its frames would not follow
-             * this one's and may have another vertex count. */
-            if (size && payload[0] == MW_PACKET_HEADER) {
-                if (s->stream_header && (size != s->stream_header_size ||
-                                         memcmp(payload, s->stream_header, size))) {
-                    cli_error("%s: a second stream starts at byte %llu; one file holds one stream",
-                              s->name, (unsigned long long)at);
-                    return -1;
-                }
-                if (!s->stream_header && (s->stream_header = malloc(size)) != NULL) {
-                    memcpy(s->stream_header, payload, size);
-                    s->stream_header_size = size;
-                }
-            }
             int e = mw_decoder_send_packet(s->dec, payload, size);
             mw_packet_info pi;
             if (s->have_info && mw_packet_probe(payload, size, &pi) == MW_OK &&
@@ -302,6 +287,10 @@ static int mwv_pump(source *s)
             stream_warn(s, "packet", at, mw_strerror(e));
             return 1;
         }
+        case MWV_NEWSTREAM:
+            cli_error("%s: a second stream starts at byte %llu; one file holds one stream",
+                      s->name, (unsigned long long)at);
+            return -1;
         case MWV_BAD:
             if (!s->opts.play || at == 0) {
                 if (at == 0)
@@ -549,8 +538,6 @@ void source_close(source *s)
         mwv_close(&s->rd);
     }
     free(s->last);
-    free(s->stream_header);
-    s->stream_header = NULL;
     free(s->pend);
     s->last = s->pend = NULL;
 }
