@@ -792,10 +792,12 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
  * pred + e, pred the coder's own prediction (spatial from the node's earlier
  * vertices, temporal from the level's previous node) and e the residual
  * x - pred rounded to nearest, or one step toward zero when that lowers
- * error + lambda x bits (and leaves q no further from x than zero), the bits priced by models that adapt as the
- * coder's do, under the coder's contexts (but per level). Predictions and models run over
- * the whole vertex range and segment; packets that cut either predict and
- * price a little differently, which only costs a little of the gain. */
+ * error + lambda x bits (and leaves q no further from x than zero). The
+ * bits are priced by models that adapt as the coder's do, under the coder's
+ * contexts (but per level). Predictions and models run over the whole
+ * vertex range and segment, level 0 from node to node as chained packets
+ * do; packets that cut a level's run elsewhere predict and price a little
+ * differently, which only costs a little of the gain. */
 struct mw_coefquant {
     const stencils *st;   /* the whole range's, which the tables keep */
     size_t per;
