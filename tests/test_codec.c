@@ -7,6 +7,7 @@
 #include <stdio.h>
 
 #include "check.h"
+#include "codec.h"
 #include "codec_util.h"
 
 static mw_anim cloth;
@@ -33,6 +34,9 @@ static void test_default_cloth(void)
 {
     mw_encoder_settings s;
     mw_encoder_default_settings(&s);
+    /* One step a segment: the orders and efforts below compare the same
+     * quantiser (steps along time are the time order's; test_steps). */
+    s.uniform_steps = 1;
     size_t n = (size_t)cloth.num_vertices * 3 * cloth.num_frames;
     float *ref = malloc(n * sizeof(float)), *out = malloc(n * sizeof(float));
     pktlist pk = {0};
@@ -337,6 +341,66 @@ static void test_levels(void)
     free(out);
 }
 
+/* Steps along time. The cloth's motion is over within its first second:
+ * by default the time order gives its busy start a coarser step than its
+ * calm rest, within the same error target and in fewer bytes than one
+ * step, fewer of them before frame 25 too. A chained packet's prediction
+ * is in quantised units, so no packet whose step differs from the one
+ * before it is chained. With uniform_steps every packet has one step. */
+static void test_steps(void)
+{
+    size_t n = (size_t)cloth.num_vertices * 3 * cloth.num_frames;
+    float *out = malloc(n * sizeof(float));
+    size_t bytes[2], early[2];
+    for (int uniform = 1; uniform >= 0; uniform--) {
+        mw_encoder_settings s;
+        mw_encoder_default_settings(&s);
+        s.rmse = 5e-4;
+        s.uniform_steps = (uint32_t)uniform;
+        pktlist pk = {0};
+        mw_metrics m = roundtrip(&cloth, &s, &pk, out,
+                                 uniform ? "cloth rmse 5e-4, uniform steps" : "cloth rmse 5e-4");
+        CHECKF(m.rmse_diag <= 5e-4, "uniform %d: rmse/diag %g", uniform, m.rmse_diag);
+        bytes[uniform] = pktlist_bytes(&pk, 1);
+        early[uniform] = bytes_until(&pk, 25);
+        float first = 0, prev = 0, late = 0;
+        int changes = 0;
+        for (size_t i = 0; i < pk.n; i++) {
+            if (pk.meta[i].type != MW_PACKET_NODES)
+                continue;
+            mw_packet_head h;
+            CHECK(mw_packet_head_read(pk.data[i], pk.size[i], MW_FORMAT_VERSION, &h) == MW_OK);
+            if (prev > 0 && h.step != prev) {
+                changes++;
+                CHECKF(!(h.flags & MW_NODES_CHAINED), "packet %zu chained across a step change", i);
+            }
+            if (first == 0)
+                first = h.step;
+            if (h.seg_start + h.first_off >= 200 && late == 0)
+                late = h.step;
+            prev = h.step;
+        }
+        if (uniform) {
+            CHECKF(changes == 0, "uniform steps: %d changes", changes);
+        } else {
+            CHECKF(changes >= 1 && first > late, "%d changes; first step %g, at frame 200 %g",
+                   changes, first, late);
+        }
+        pktlist_free(&pk);
+    }
+    CHECKF(bytes[0] < bytes[1] * 0.95, "steps along time: %zu bytes, one step: %zu", bytes[0],
+           bytes[1]);
+    CHECKF(early[0] < early[1], "frame 25 after %zu bytes, with one step %zu", early[0], early[1]);
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    CHECK(s.uniform_steps == 0);
+    s.uniform_steps = 2;
+    mw_encoder *enc = NULL;
+    CHECK(mw_encoder_open(&enc, &s, cloth.num_vertices, cloth.triangles, cloth.num_triangles) ==
+          MW_EINVAL);
+    free(out);
+}
+
 int main(void)
 {
     if (make_cloth(&cloth, 400, 0) < 0) {
@@ -348,6 +412,7 @@ int main(void)
     test_default_cloth();
     test_paper_cloth();
     test_levels();
+    test_steps();
     test_real_data();
     mw_anim_free(&cloth);
     return check_done();

@@ -14,7 +14,7 @@ static const char encode_help[] =
     "usage: meshwave encode INPUT -o OUT.mwv [--topology MESH.obj] [--fps N] [--rmse R | --bpfv B]\n"
     "                       [--profile paper [--prefilter position|velocity|acceleration] [--tolerance E] [--keep F] [--step S]]\n"
     "                       [--order time|depth-first|progressive] [--segment FRAMES] [--effort 0|1]\n"
-    "                       [--levels N]\n"
+    "                       [--levels N] [--uniform-steps]\n"
     "\n"
     "Compresses an animation (.pc2, .mdd, an OBJ pattern such as frames/%04d.obj, or a\n"
     ".mwv, which is decoded first; '-' reads a .mwv from stdin) into a .mwv stream.\n"
@@ -36,6 +36,9 @@ static const char encode_help[] =
     "  --levels N            wavelet levels per segment, 1..16 (default profile: 3, paper:\n"
     "                        16 = all). A node spans about 2^(N+2) frames: fewer levels\n"
     "                        make frames complete sooner after their bytes arrive\n"
+    "  --uniform-steps       one quantiser step for a whole segment (default: coarser where\n"
+    "                        the motion is busy, finer where it is calm, at the same\n"
+    "                        overall error; time order, --rmse mode)\n"
     "  --packet-bytes N      aim for packets of about N bytes (default: about 16 a\n"
     "                        segment, between 1400 bytes and 64 KiB)\n"
     "  -v, --verbose         print the summary line even when stderr is not a terminal\n"
@@ -52,7 +55,7 @@ static const char encode_help[] =
 
 enum {
     O_OUTPUT, O_TOPOLOGY, O_FPS, O_RMSE, O_BPFV, O_PROFILE, O_PREFILTER, O_TOLERANCE,
-    O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_EFFORT, O_LEVELS, O_VERBOSE, O_HELP
+    O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_EFFORT, O_LEVELS, O_UNIFORM, O_VERBOSE, O_HELP
 };
 
 static const cli_opt encode_opts[] = {
@@ -63,7 +66,7 @@ static const cli_opt encode_opts[] = {
     [O_KEEP] = {"keep", 0, 1},         [O_STEP] = {"step", 0, 1},
     [O_ORDER] = {"order", 0, 1},       [O_SEGMENT] = {"segment", 0, 1},
     [O_PACKET] = {"packet-bytes", 0, 1}, [O_EFFORT] = {"effort", 0, 1},
-    [O_LEVELS] = {"levels", 0, 1},
+    [O_LEVELS] = {"levels", 0, 1},     [O_UNIFORM] = {"uniform-steps", 0, 0},
     [O_VERBOSE] = {"verbose", 'v', 0},
     [O_HELP] = {"help", 'h', 0},       {NULL, 0, 0},
 };
@@ -165,7 +168,7 @@ int cmd_encode(int argc, char **argv)
     const char *rmse = NULL, *bpfv = NULL, *tolerance = NULL, *keep = NULL, *step = NULL;
     const char *segment = NULL, *packet = NULL, *fps = NULL, *effort = NULL;
     const char *levels = NULL;
-    int verbose = 0;
+    int verbose = 0, uniform = 0;
     cli_args a;
     cli_args_init(&a, argc, argv, encode_opts, cmd);
     const char *arg;
@@ -193,6 +196,7 @@ int cmd_encode(int argc, char **argv)
         case O_PACKET: packet = arg; break;
         case O_EFFORT: effort = arg; break;
         case O_LEVELS: levels = arg; break;
+        case O_UNIFORM: uniform = 1; break;
         case O_VERBOSE: verbose = 1; break;
         case O_HELP: fputs(encode_help, stdout); return CLI_OK;
         }
@@ -257,6 +261,7 @@ int cmd_encode(int argc, char **argv)
         return CLI_USAGE;
     if (levels && cli_parse_u32(cmd, "--levels", levels, 1, MW_MAX_LEVELS, &s.levels) != CLI_OK)
         return CLI_USAGE;
+    s.uniform_steps = (uint32_t)uniform;
     uint32_t fps_num = 0, fps_den = 0;
     if (fps && cli_parse_fps(cmd, "--fps", fps, &fps_num, &fps_den) != CLI_OK)
         return CLI_USAGE;

@@ -77,6 +77,7 @@ typedef struct ref_slot {
     uint64_t stamp;       /* for least-recently-stored eviction */
     int32_t *q;           /* nch values, traversal order */
     uint8_t *mask;        /* vertex positions held */
+    double step;          /* Δ of the packet it came in (steps can vary along time) */
 } ref_slot;
 
 /* Chained packets whose reference has not arrived (yet): kept whole, up to
@@ -668,7 +669,7 @@ static ref_slot *ref_find(mw_decoder *d, uint32_t seg, uint32_t node, uint32_t r
 /* Keeps node's values over [r0, r0 + nvr) (NULL: zeros) as a reference,
  * in its slot or in the one stored least recently. */
 static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *q, uint32_t r0,
-                     uint32_t nvr)
+                     uint32_t nvr, double step)
 {
     ref_slot *s = NULL, *old = NULL;
     for (unsigned i = 0; i < REF_SLOTS && !s; i++) {
@@ -697,6 +698,7 @@ static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *
         s->node = node;
     }
     s->stamp = ++d->ref_stamp;
+    s->step = step;
     if (q)
         memcpy(s->q + (size_t)r0 * 3, q, (size_t)nvr * 3 * sizeof(*q));
     else
@@ -724,7 +726,7 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
     uint32_t i = p->node_first + k;
     /* Kept even when output has passed the node: the chain goes on. */
     if (k == ns->keep_ref) {
-        int err = ref_store(d, g->index, i, q, p->vtx_first, p->vtx_count);
+        int err = ref_store(d, g->index, i, q, p->vtx_first, p->vtx_count, p->step);
         if (err < 0)
             return err;
     }
@@ -751,11 +753,12 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
 /* What stands in for reference node want of segment g over positions
  * [r0, r1) when it is lost: the latest earlier reference held, rescaled
  * to want's quantiser step (the steps of a segment's nodes differ by their
- * norms, §6 of doc/format.md), or zeros if there is none. The difference,
- * about the motion between the two, then runs on through the chained
- * packets to the end of the segment. */
+ * norms, §6 of doc/format.md, and packets' Δ can differ too; a chained
+ * packet has its reference's Δ, step), or zeros if there is none. The
+ * difference, about the motion between the two, then runs on through the
+ * chained packets to the end of the segment. */
 static void stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, uint32_t r1,
-                     int32_t *out)
+                     double step, int32_t *out)
 {
     size_t cnt = (size_t)(r1 - r0) * 3;
     ref_slot *a = ref_find(d, g->index, want, r0, r1, 1);
@@ -765,6 +768,8 @@ static void stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, u
     }
     const int32_t *q = a->q + (size_t)r0 * 3;
     double k = g->L->norm[a->node] > 0 ? g->L->norm[want] / g->L->norm[a->node] : 1.0;
+    if (d->h.profile == MW_PROFILE_DEFAULT && step > 0 && a->step > 0)
+        k *= a->step / step;
     for (size_t i = 0; i < cnt; i++) {
         double v = floor((double)q[i] * k + 0.5);
         out[i] = (int32_t)(v > MW_COEF_MAX ? MW_COEF_MAX : v < -MW_COEF_MAX ? -MW_COEF_MAX : v);
@@ -808,7 +813,7 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p, int conce
             guessed = 1;
             if (!d->stand_in && !(d->stand_in = malloc(d->nch * sizeof(*d->stand_in))))
                 return MW_ENOMEM;
-            stand_in(d, g, want, p->vtx_first, r1, d->stand_in);
+            stand_in(d, g, want, p->vtx_first, r1, p->step, d->stand_in);
             ref = d->stand_in;
         }
     }
@@ -952,7 +957,8 @@ static int pending_add(mw_decoder *d, const uint8_t *data, size_t size)
         return MW_ENOMEM;
     }
     memcpy(copy, data, size);
-    stand_in(d, g, g->L->prev0[p.node_first], p.vtx_first, p.vtx_first + p.vtx_count, stand);
+    stand_in(d, g, g->L->prev0[p.node_first], p.vtx_first, p.vtx_first + p.vtx_count, p.step,
+             stand);
     pending_pkt *w = &d->pending[d->npending++];
     w->stand = stand;
     w->data = copy;

@@ -37,6 +37,14 @@
  * least this many. */
 #define PREDICTIVE_SAMPLE 4000000
 #define PREDICTIVE_SEARCH_VERTICES 16384
+/* Steps along time (allocate_steps): a node's step is the base times
+ * 2^((k - STEP_UNIT) / 2) for its class k, 1/4 .. 4 in half octaves. A
+ * segment is cut into at most MAX_REGIONS stretches of time, and their
+ * rates are measured on the first ALLOC_VERTICES vertices. */
+#define STEP_CLASSES 9
+#define STEP_UNIT 4
+#define MAX_REGIONS 64
+#define ALLOC_VERTICES 4096
 
 typedef struct queued {
     uint8_t *data;
@@ -67,6 +75,7 @@ struct mw_encoder {
     mw_layout layout;      /* cached for the last segment length */
     uint8_t *level;        /* per node of the layout, its level */
     uint8_t *nonzero;      /* per node, whether its quantised row is nonzero */
+    uint8_t *step_class;   /* per node, its step's multiplier class (allocate_steps) */
     int32_t *refq;         /* a chained packet's reference, quantised on demand */
     mw_bspline *bspline;   /* cached for its level */
 
@@ -113,7 +122,7 @@ static int valid_settings(const mw_encoder_settings *s)
         return 0;
     if (s->profile == MW_PROFILE_DEFAULT && s->rmse == 0 && s->bpfv == 0)
         return 0;
-    if (s->effort > MW_EFFORT_MAX || s->levels > MW_MAX_LEVELS)
+    if (s->effort > MW_EFFORT_MAX || s->levels > MW_MAX_LEVELS || s->uniform_steps > 1)
         return 0;
     return 1;
 }
@@ -132,6 +141,7 @@ void mw_encoder_close(mw_encoder **penc)
     mw_layout_free(&e->layout);
     free(e->level);
     free(e->nonzero);
+    free(e->step_class);
     free(e->refq);
     mw_bspline_destroy(&e->bspline);
     for (size_t i = 0; i < e->q_count; i++)
@@ -258,9 +268,21 @@ static double key_step(const mw_encoder *e, double base_step)
     return e->s.rmse > 0 ? e->s.rmse * diag : diag / 4096.0;
 }
 
+static double class_multiplier(unsigned k)
+{
+    return exp2(((int)k - STEP_UNIT) * 0.5);
+}
+
+/* The step of a node's packet: the base times its class's multiplier. */
+static double packet_step(const mw_encoder *e, double base, uint32_t node)
+{
+    return e->s.profile == MW_PROFILE_PAPER ? base : base * class_multiplier(e->step_class[node]);
+}
+
 static double node_step(const mw_encoder *e, double base, uint32_t node)
 {
-    return e->s.profile == MW_PROFILE_PAPER ? base : mw_node_step(base, e->layout.norm[node]);
+    return e->s.profile == MW_PROFILE_PAPER ? base
+                                            : mw_node_step(packet_step(e, base, node), e->layout.norm[node]);
 }
 
 static int32_t quantize_value(const mw_encoder *e, double c, double step, double threshold)
@@ -523,7 +545,7 @@ static const int32_t *quantize_node(void *ctx, uint32_t k, int32_t *q)
  * body): from the rows quantised in place, else quantising them as the
  * coder asks for them. */
 static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uint32_t r0,
-                       uint32_t nvr, double base, double threshold)
+                       uint32_t nvr, double base, double threshold, int may_chain)
 {
     const mw_layout *L = &e->layout;
     uint32_t first = UINT32_MAX, last = 0;
@@ -545,9 +567,12 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     }
     /* The scaling coefficients follow the motion from one to the next: a
      * packet's first one is predicted from the last one before the packet
-     * rather than coded afresh, which would cost about a key each packet. */
+     * rather than coded afresh, which would cost about a key each packet.
+     * The prediction is in quantised units, so only from a reference coded
+     * with the same step: where the step changes, the chain starts again. */
     uint32_t ref = L->prev0[i0];
-    int chained = e->s.profile == MW_PROFILE_DEFAULT && has0 && ref != MW_NO_NODE;
+    int chained = may_chain && e->s.profile == MW_PROFILE_DEFAULT && has0 && ref != MW_NO_NODE &&
+                  e->step_class[ref] == e->step_class[i0];
     if (chained && e->quantised) {
         blk.ref = (const int32_t *)e->buf + (size_t)ref * e->nch + (size_t)r0 * 3;
     } else if (chained) {
@@ -567,7 +592,7 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     h.node_count = i1 - i0;
     h.vtx_first = r0;
     h.vtx_count = nvr;
-    h.step = (float)base;
+    h.step = (float)packet_step(e, base, i0);
     h.flags = chained ? MW_NODES_CHAINED : 0;
     b->size = 0;
     mw_packet_head_write(b, &h);
@@ -610,7 +635,7 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
     if (!alone || !sent)
         total = -1;
     for (uint32_t i = 0; i < L->count && total >= 0; i++) {
-        if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold) < 0)
+        if (code_packet(e, &b, i, i + 1, 0, nv, base, threshold, 1) < 0)
             total = -1;
         alone[i] = b.size;
     }
@@ -631,7 +656,8 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
                 nchunks = nv;
         } else {
             size_t est = alone[i];
-            while (j < L->count && alone[j] <= 2 * target && est + alone[j] <= target)
+            while (j < L->count && alone[j] <= 2 * target && est + alone[j] <= target &&
+                   e->step_class[j] == e->step_class[i]) /* one step a packet */
                 est += alone[j++];
         }
         uint32_t first = UINT32_MAX, last = 0;
@@ -642,7 +668,7 @@ static int64_t packetize(mw_encoder *e, double base, double threshold, int only_
         for (uint32_t c = 0; c < nchunks && total >= 0; c++) {
             uint32_t r0 = (uint32_t)((uint64_t)nv * c / nchunks);
             uint32_t r1 = (uint32_t)((uint64_t)nv * (c + 1) / nchunks);
-            if (code_packet(e, &b, i, j, r0, r1 - r0, base, threshold) < 0) {
+            if (code_packet(e, &b, i, j, r0, r1 - r0, base, threshold, 1) < 0) {
                 total = -1;
                 break;
             }
@@ -714,19 +740,22 @@ static int prepare_layout(mw_encoder *e, uint32_t n)
     mw_layout_free(&e->layout);
     free(e->level);
     free(e->nonzero);
-    e->level = e->nonzero = NULL;
+    free(e->step_class);
+    e->level = e->nonzero = e->step_class = NULL;
     int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter, e->s.levels);
     if (err < 0)
         return err;
     uint32_t cnt = e->layout.count ? e->layout.count : 1;
     e->level = malloc(cnt);
     e->nonzero = malloc(cnt);
-    if (!e->level || !e->nonzero) {
+    e->step_class = malloc(cnt);
+    if (!e->level || !e->nonzero || !e->step_class) {
         mw_layout_free(&e->layout);
         return MW_ENOMEM;
     }
     for (uint32_t i = 0; i < e->layout.count; i++)
         e->level[i] = (uint8_t)e->layout.nodes[i].level;
+    memset(e->step_class, STEP_UNIT, cnt);
     if (!e->bspline || mw_bspline_levels(e->bspline) != e->layout.J ||
         mw_bspline_coarsest(e->bspline) != e->layout.j0) {
         mw_bspline_destroy(&e->bspline);
@@ -820,6 +849,180 @@ static void predictive_quantiser(mw_encoder *e, double *base, double want)
     free(q);
 }
 
+/* ---- steps along time ---- */
+
+/*
+ * One step for a whole segment is the best trade of bytes for error only
+ * when every stretch of it pays the same bytes for the same error. Motion
+ * that settles breaks that: once the surface rests, its scaling nodes are
+ * predicted from one another for next to nothing whatever the step, so a
+ * finer step there costs a few bytes once and lowers the error of every
+ * calm frame, which lets the busy frames take a coarser one. A cloth that
+ * falls and comes to rest, a character that stops: the same error
+ * overall for fewer bytes, and fewer of them at the busy start, where a
+ * stream has the least time to send them.
+ *
+ * The segment is cut into stretches of time (the nodes starting in each);
+ * every stretch gets the class whose rate plus lambda times error is
+ * least, rates measured by coding the nodes with every class on the first
+ * vertices, errors estimated on the rate search's sample, and a change of
+ * class charged what the unchained first scaling node costs more. The
+ * classes follow by dynamic programming; lambda is bisected so that the
+ * estimated error stays the one the single step had. Time order only: the
+ * other orders mix the stretches within packets.
+ */
+typedef struct step_plan {
+    uint32_t regions, width, classes;
+    double *d, *r;   /* regions x classes: estimated error, bytes */
+    double *change;  /* per region: bytes a change of class costs there */
+    uint8_t *path, *from;
+} step_plan;
+
+/* The classes that minimise error + lambda (bytes) into p->path; the
+ * totals into *d and *r. */
+static void plan_classes(step_plan *p, double lambda, double *d, double *r)
+{
+    const uint32_t K = p->classes;
+    double cost[STEP_CLASSES], next[STEP_CLASSES];
+    for (uint32_t k = 0; k < K; k++)
+        cost[k] = p->d[k] + lambda * p->r[k];
+    for (uint32_t g = 1; g < p->regions; g++) {
+        for (uint32_t k = 0; k < K; k++) {
+            uint32_t best = k;
+            double bc = cost[k];
+            for (uint32_t j = 0; j < K; j++) {
+                double c = cost[j] + (j != k ? lambda * p->change[g] : 0.0);
+                if (c < bc) {
+                    bc = c;
+                    best = j;
+                }
+            }
+            p->from[(size_t)g * K + k] = (uint8_t)best;
+            next[k] = bc + p->d[(size_t)g * K + k] + lambda * p->r[(size_t)g * K + k];
+        }
+        memcpy(cost, next, sizeof(cost));
+    }
+    uint32_t k = 0;
+    for (uint32_t j = 1; j < K; j++)
+        if (cost[j] < cost[k])
+            k = j;
+    *d = *r = 0;
+    for (uint32_t g = p->regions; g-- > 0;) {
+        p->path[g] = (uint8_t)k;
+        *d += p->d[(size_t)g * K + k];
+        *r += p->r[(size_t)g * K + k];
+        uint32_t prev = g ? p->from[(size_t)g * K + k] : k;
+        if (g && prev != k)
+            *r += p->change[g];
+        k = prev;
+    }
+}
+
+/* Sets e->step_class for the segment at base; the estimated error stays
+ * that of base alone. sample: ns channels of every node (choose_quantiser). */
+static void allocate_steps(mw_encoder *e, double base, const float *sample, size_t ns,
+                           int *adapted)
+{
+    const mw_layout *L = &e->layout;
+    step_plan p = {0};
+    p.classes = STEP_CLASSES;
+    p.width = 4u << (L->J - L->j0); /* a coarsest scaling function's span */
+    if (L->n / p.width >= MAX_REGIONS)
+        p.width = (L->n + MAX_REGIONS - 1) / MAX_REGIONS;
+    p.regions = (L->n + p.width - 1) / p.width;
+    if (p.regions < 2 || !ns)
+        return;
+    const uint32_t K = p.classes;
+    p.d = calloc((size_t)p.regions * K, sizeof(*p.d));
+    p.r = calloc((size_t)p.regions * K, sizeof(*p.r));
+    p.change = calloc(p.regions, sizeof(*p.change));
+    p.path = malloc(p.regions);
+    uint8_t *best = malloc(p.regions);
+    p.from = malloc((size_t)p.regions * K);
+    mw_bytes b;
+    mw_bytes_init(&b);
+    if (!p.d || !p.r || !p.change || !p.path || !best || !p.from)
+        goto done;
+    uint32_t nsub = e->topo.nv < ALLOC_VERTICES ? e->topo.nv : ALLOC_VERTICES;
+    double scale = (double)e->topo.nv / nsub;
+    for (uint32_t k = 0; k < K; k++) {
+        memset(e->step_class, (int)k, L->count);
+        for (uint32_t i = 0; i < L->count; i++) {
+            size_t cell = (size_t)(L->nodes[i].s / p.width) * K + k;
+            if (code_packet(e, &b, i, i + 1, 0, nsub, base, 0.0, 1) < 0)
+                goto done;
+            p.r[cell] += (double)b.size * scale;
+            double step = node_step(e, base, i), sse = 0;
+            const float *row = sample + (size_t)i * ns;
+            for (size_t c = 0; c < ns; c++) {
+                double v = row[c], err = v - mw_quantize(v, step) * step;
+                sse += err * err;
+            }
+            p.d[cell] += sse * L->norm[i] * L->norm[i];
+        }
+    }
+    /* What restarting the chain costs where a stretch begins. */
+    memset(e->step_class, STEP_UNIT, L->count);
+    for (uint32_t i = 0; i < L->count; i++) {
+        uint32_t g = L->nodes[i].s / p.width;
+        if (L->nodes[i].level != 0 || L->prev0[i] == MW_NO_NODE ||
+            L->nodes[L->prev0[i]].s / p.width == g)
+            continue;
+        if (code_packet(e, &b, i, i + 1, 0, nsub, base, 0.0, 1) < 0)
+            goto done;
+        double chained = (double)b.size;
+        if (code_packet(e, &b, i, i + 1, 0, nsub, base, 0.0, 0) < 0)
+            goto done;
+        p.change[g] = ((double)b.size > chained ? (double)b.size - chained : 0.0) * scale;
+    }
+    double d_one = 0, r_one = 0;
+    for (uint32_t g = 0; g < p.regions; g++) {
+        d_one += p.d[(size_t)g * K + STEP_UNIT];
+        r_one += p.r[(size_t)g * K + STEP_UNIT];
+    }
+    if (!(d_one > 0) || !(r_one > 0))
+        goto done;
+    /* Bisect lambda for the plan whose error is nearest d_one: the plans
+     * either side of it bracket the bytes at d_one exactly, and the base
+     * is adjusted to the real error afterwards (choose_quantiser). */
+    double lo = d_one / r_one * 1e-6, hi = d_one / r_one * 1e6;
+    double d_lo = 0, r_lo = 0, d_hi = 0, r_hi = 0;
+    for (int it = 0; it < 48; it++) {
+        double mid = sqrt(lo * hi), d, r;
+        plan_classes(&p, mid, &d, &r);
+        if (d <= d_one) {
+            lo = mid;
+            d_lo = d;
+            r_lo = r;
+            memcpy(best, p.path, p.regions);
+        } else {
+            hi = mid;
+            d_hi = d;
+            r_hi = r;
+            memcpy(p.from, p.path, p.regions); /* from is free once a plan is made */
+        }
+    }
+    if (!(r_lo > 0) || !(r_hi > 0) || !(d_hi > d_lo))
+        goto done;
+    double r_at = r_lo + (r_hi - r_lo) * (d_one - d_lo) / (d_hi - d_lo);
+    /* Worth it only when it saves more than the estimates' noise (the
+     * rates come from nodes coded alone, on part of the vertices). */
+    if (!(r_at < r_one * 0.95))
+        goto done;
+    const uint8_t *plan = d_one / d_lo < d_hi / d_one ? best : p.from;
+    for (uint32_t i = 0; i < L->count; i++)
+        e->step_class[i] = plan[L->nodes[i].s / p.width];
+    *adapted = 1;
+done:
+    mw_bytes_free(&b);
+    free(p.d);
+    free(p.r);
+    free(p.change);
+    free(p.path);
+    free(p.from);
+    free(best);
+}
+
 /* Chooses the quantiser (base step, threshold) for the segment. */
 static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
 {
@@ -878,15 +1081,19 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
         double mse_vertex = sse / frac / ((double)e->topo.nv * L->n);
         if (sqrt(mse_vertex) > want) hi = mid; else lo = mid;
     }
+    int adapted = 0;
+    if (!e->s.uniform_steps && e->s.order == MW_ORDER_TIME)
+        allocate_steps(e, lo, sample, ns, &adapted);
     free(sample);
     /* The estimate ignores cross terms between overlapping basis functions;
-     * check the real error and step down until the target holds. */
+     * check the real error and step down until the target holds (and, for
+     * steps that vary, whose estimate was only near, up while well under). */
     for (int it = 0; it < 12; it++) {
         /* A hair under the target: the decoder sums in float. */
         double r = exact_rmse(e, lo, 0.0);
-        if (r <= want * 0.999)
+        if (r <= want * 0.999 && (!adapted || r >= want * 0.97 || it == 11))
             break;
-        lo *= 0.98 * want / r;
+        lo *= (r > want * 0.999 ? 0.98 : 0.99) * want / r;
     }
     *base = lo;
     if (e->s.effort >= 1)
@@ -899,6 +1106,7 @@ static int encode_segment(mw_encoder *e)
     int err = prepare_layout(e, n);
     if (err < 0)
         return err;
+    memset(e->step_class, STEP_UNIT, e->layout.count);
     if (e->layout.count > e->buf_rows) {
         float *nb = mw_bigbuf_realloc(e->buf, (size_t)e->layout.count * e->nch * sizeof(float));
         if (!nb)

@@ -402,6 +402,7 @@ static void usage(FILE *f)
 "                        animation)\n"
 "  --levels N            meshwave wavelet levels per segment, 1..16 (default: each\n"
 "                        profile's own)\n"
+"  --uniform-steps       meshwave: one quantiser step a segment, not varying along time\n"
 "  --zstd-level N        zstd level (default 19)\n"
 "  --zstd-level-large N  zstd level on inputs above --large-mib of float32 (default 9)\n"
 "  --large-mib M         (default 64)\n"
@@ -544,6 +545,9 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
                 if (o->levels)
                     snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
                              ", %u levels", o->levels);
+                if (o->uniform_steps && !paper)
+                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
+                             ", uniform steps");
                 size_t before = n;
                 if (paper)
                     ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity%s", o->keep[i],
@@ -553,6 +557,7 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
                 if (n > before) {
                     out[n - 1].segment = o->segment;
                     out[n - 1].levels = o->levels;
+                    out[n - 1].uniform_steps = o->uniform_steps;
                 }
             }
         } else if (!strcmp(k->family, "zstd")) {
@@ -807,6 +812,8 @@ int main(int argc, char **argv)
             if (parse_uint(v, 1, MW_MAX_LEVELS, &n))
                 BAD_VALUE();
             o.levels = (uint32_t)n;
+        } else if (!strcmp(a, "--uniform-steps")) {
+            o.uniform_steps = 1;
         } else if (!strcmp(a, "--startup")) {
             NEED_VALUE();
             char *end;

@@ -62,6 +62,7 @@ typedef struct bench_config {
     int iparam;             /* a second, integer knob (zstd level, meshwave packet bytes) */
     uint32_t segment;       /* meshwave segment frames; 0 = the whole animation */
     uint32_t levels;        /* meshwave wavelet levels; 0 = the profile's */
+    int uniform_steps;      /* meshwave: one quantiser step a segment */
 } bench_config;
 
 typedef void (*bench_frame_fn)(void *user, uint64_t frame, const float *xyz);
@@ -154,6 +155,7 @@ typedef struct bench_options {
     uint32_t packet_bytes;      /* meshwave packet_bytes; 0 = the library's default */
     uint32_t segment;           /* meshwave segment frames; 0 = the whole animation */
     uint32_t levels;            /* meshwave wavelet levels; 0 = the profile's */
+    int uniform_steps;          /* meshwave: one quantiser step a segment */
     const char *codecs;         /* NULL: all */
     double rmse[32]; int n_rmse;
     double keep[32]; int n_keep;

@@ -56,6 +56,7 @@ static int settings_for(const bench_config *c, const bench_input *in, mw_encoder
     s->segment_frames = c->segment;
     if (c->levels)
         s->levels = c->levels;
+    s->uniform_steps = (uint32_t)c->uniform_steps;
     if (c->codec == &bench_codec_meshwave_effort1)
         s->effort = 1;
     fps_ratio(in->fps, &s->fps_num, &s->fps_den);

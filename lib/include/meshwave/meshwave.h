@@ -95,7 +95,11 @@ typedef struct mw_encoder_settings {
                                  support short (about 2^(levels+2) frames), so frames
                                  complete soon after their bytes arrive; more reach
                                  further in time (see doc/codec.md) */
-    uint32_t reserved[6];     /* zero; room for new settings without an ABI break */
+    uint32_t uniform_steps;   /* default profile, --rmse mode: 0 (default) lets the quantiser
+                                 step vary along time, coarser where the motion is busy and
+                                 finer where it is calm, at the same overall error and
+                                 fewer bytes (doc/codec.md); 1 keeps one step a segment */
+    uint32_t reserved[5];     /* zero; room for new settings without an ABI break */
 } mw_encoder_settings;
 
 /* The highest mw_encoder_settings.effort. */
