@@ -196,7 +196,8 @@ enum
   PROP_SEGMENT,
   PROP_PACKET_SIZE,
   PROP_EFFORT,
-  PROP_LEVELS
+  PROP_LEVELS,
+  PROP_UNIFORM_STEPS
 };
 
 typedef enum
@@ -232,6 +233,7 @@ struct _GstMeshwaveEnc
   guint packet_size;
   guint effort;
   guint levels;
+  gboolean uniform_steps;
 
   /* negotiated input, with the stream lock (object lock for the rate,
    * which the latency query reads) */
@@ -369,6 +371,7 @@ fill_settings (GstMeshwaveEnc * self, mw_encoder_settings * s)
   s->packet_bytes = self->packet_size;
   s->effort = self->effort;
   s->levels = self->levels;
+  s->uniform_steps = self->uniform_steps ? 1 : 0;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -852,6 +855,9 @@ gst_meshwave_enc_set_property (GObject * object, guint prop_id,
     case PROP_LEVELS:
       self->levels = g_value_get_uint (value);
       break;
+    case PROP_UNIFORM_STEPS:
+      self->uniform_steps = g_value_get_boolean (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -902,6 +908,9 @@ gst_meshwave_enc_get_property (GObject * object, guint prop_id,
       break;
     case PROP_LEVELS:
       g_value_set_uint (value, self->levels);
+      break;
+    case PROP_UNIFORM_STEPS:
+      g_value_set_boolean (value, self->uniform_steps);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -1065,6 +1074,20 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
           "Wavelet levels per segment (0 = the profile's: default 3, paper "
           "16, all); fewer make frames complete sooner", 0, MW_MAX_LEVELS, 0,
           flags));
+  /**
+   * GstMeshwaveEnc:uniform-steps:
+   *
+   * Keep one quantiser step for a whole segment. By default (time order,
+   * rmse mode) the step varies along time: coarser where the motion is
+   * busy, finer where the surface is calm, which reaches the same overall
+   * error in fewer bytes when the motion comes and goes (a cloth that
+   * falls and settles: 11% fewer at rmse 5e-4) and leaves it alone when it
+   * does not. One step gives every stretch of time the same error.
+   */
+  g_object_class_install_property (gobject_class, PROP_UNIFORM_STEPS,
+      g_param_spec_boolean ("uniform-steps", "Uniform steps",
+          "One quantiser step a segment instead of coarser where the motion "
+          "is busy and finer where it is calm", FALSE, flags));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

@@ -74,6 +74,12 @@ cp "$T/out" "$T/levels-info.json"
 check "$T/levels-info.json" "j['levels'] == 5 and j['format_version'] == 2" "--levels 5"
 run 2 "$MW" encode "$T/cloth.pc2" -o "$T/bad.mwv" --levels 0
 run 2 "$MW" encode "$T/cloth.pc2" -o "$T/bad.mwv" --levels 17
+# Steps along time are the default: one step is bigger on the cloth, whose
+# motion settles early, at the same target.
+variant steps 5e-4 --rmse 5e-4
+variant uniform 5e-4 --rmse 5e-4 --uniform-steps
+[ "$(stat -c %s "$T/steps.mwv")" -lt "$(stat -c %s "$T/uniform.mwv")" ] ||
+    fail "steps along time: $(stat -c %s "$T/steps.mwv") bytes, one step $(stat -c %s "$T/uniform.mwv")"
 run 0 "$MW" info "$T/fps.mwv" --json
 cp "$T/out" "$T/fps-info.json"
 check "$T/fps-info.json" "(j['fps_num'], j['fps_den']) == (30000, 1001)" "--fps 30000/1001"
