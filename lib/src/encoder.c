@@ -40,11 +40,12 @@
 /* Steps along time (allocate_steps): a node's step is the base times
  * 2^((k - STEP_UNIT) / 2) for its class k, 1/4 .. 4 in half octaves. A
  * segment is cut into at most MAX_REGIONS stretches of time, and their
- * rates are measured on the first ALLOC_VERTICES vertices. */
+ * rates are measured on ALLOC_VERTICES vertices in ALLOC_PATCHES runs. */
 #define STEP_CLASSES 9
 #define STEP_UNIT 4
 #define MAX_REGIONS 64
-#define ALLOC_VERTICES 4096
+#define ALLOC_VERTICES 1024
+#define ALLOC_PATCHES 8
 
 typedef struct queued {
     uint8_t *data;
@@ -918,6 +919,76 @@ static void plan_classes(step_plan *p, double lambda, double *d, double *r)
     }
 }
 
+/* The bytes of every stretch (first: the stretches' first nodes) with
+ * class k, each coded as one packet as the stream codes a few dozen nodes
+ * together: over all the vertices of a small mesh, else over
+ * ALLOC_PATCHES runs of the traversal spread over the mesh (one run sees
+ * one patch of the surface, whose motion can be unlike the rest's). At
+ * STEP_UNIT also what restarting the chain costs where each stretch
+ * begins. */
+static int stretch_rates(mw_encoder *e, step_plan *p, const uint32_t *first, double base,
+                         uint32_t k, mw_bytes *b)
+{
+    const mw_layout *L = &e->layout;
+    const uint32_t K = p->classes, nv = e->topo.nv;
+    uint32_t patches = nv <= ALLOC_VERTICES ? 1 : ALLOC_PATCHES;
+    uint32_t run = nv <= ALLOC_VERTICES ? nv : ALLOC_VERTICES / ALLOC_PATCHES;
+    double scale = (double)nv / ((double)run * patches);
+    memset(e->step_class, (int)k, L->count);
+    for (uint32_t g = 0; g < p->regions; g++) {
+        p->r[(size_t)g * K + k] = 0;
+        for (uint32_t j = 0; j < patches && first[g] < first[g + 1]; j++) {
+            uint32_t r0 = (uint32_t)((uint64_t)(nv - run) * j / (patches > 1 ? patches - 1 : 1));
+            if (code_packet(e, b, first[g], first[g + 1], r0, run, base, 0.0, 1) < 0)
+                return MW_ENOMEM;
+            p->r[(size_t)g * K + k] += (double)b->size * scale;
+            if (k == STEP_UNIT && g > 0) {
+                double chained = (double)b->size;
+                if (code_packet(e, b, first[g], first[g + 1], r0, run, base, 0.0, 0) < 0)
+                    return MW_ENOMEM;
+                if ((double)b->size > chained)
+                    p->change[g] += ((double)b->size - chained) * scale;
+            }
+        }
+    }
+    memset(e->step_class, STEP_UNIT, L->count);
+    return MW_OK;
+}
+
+/* Bisects lambda to where the plans' error crosses d_one: the plans either
+ * side are both optimal there, and the one nearer d_one goes into out.
+ * Returns its saving in bytes at d_one, its error difference traded at
+ * the slope lambda. */
+static double plan_nearest(step_plan *p, double d_one, double r_one, uint8_t *out,
+                           uint8_t *other)
+{
+    double lo = d_one / r_one * 1e-6, hi = d_one / r_one * 1e6;
+    double d_lo = 0, r_lo = 0, d_hi = 0, r_hi = 0;
+    for (int it = 0; it < 48; it++) {
+        double mid = sqrt(lo * hi), d, r;
+        plan_classes(p, mid, &d, &r);
+        if (d <= d_one) {
+            lo = mid;
+            d_lo = d;
+            r_lo = r;
+            memcpy(out, p->path, p->regions);
+        } else {
+            hi = mid;
+            d_hi = d;
+            r_hi = r;
+            memcpy(other, p->path, p->regions);
+        }
+    }
+    if (!(r_lo > 0) || !(r_hi > 0) || !isfinite(r_lo) || !isfinite(r_hi))
+        return 0;
+    double lambda = sqrt(lo * hi);
+    if (d_hi / d_one < d_one / d_lo) {
+        memcpy(out, other, p->regions);
+        return r_one - r_hi + (d_one - d_hi) / lambda;
+    }
+    return r_one - r_lo + (d_one - d_lo) / lambda;
+}
+
 /* Sets e->step_class for the segment at base; the estimated error stays
  * that of base alone. sample: ns channels of every node (choose_quantiser). */
 static void allocate_steps(mw_encoder *e, double base, const float *sample, size_t ns,
@@ -937,44 +1008,66 @@ static void allocate_steps(mw_encoder *e, double base, const float *sample, size
     p.r = calloc((size_t)p.regions * K, sizeof(*p.r));
     p.change = calloc(p.regions, sizeof(*p.change));
     p.path = malloc(p.regions);
-    uint8_t *best = malloc(p.regions);
     p.from = malloc((size_t)p.regions * K);
+    uint8_t *plan = malloc(p.regions), *other = malloc(p.regions);
+    uint32_t *first = malloc((p.regions + 1) * sizeof(*first));
     mw_bytes b;
     mw_bytes_init(&b);
-    if (!p.d || !p.r || !p.change || !p.path || !best || !p.from)
+    if (!p.d || !p.r || !p.change || !p.path || !p.from || !plan || !other || !first)
         goto done;
-    uint32_t nsub = e->topo.nv < ALLOC_VERTICES ? e->topo.nv : ALLOC_VERTICES;
-    double scale = (double)e->topo.nv / nsub;
+    /* The time order sorts the nodes by start: each stretch is a run. */
+    for (uint32_t g = 0, i = 0; g <= p.regions; g++) {
+        while (i < L->count && L->nodes[i].s / p.width < g)
+            i++;
+        first[g] = i;
+    }
+    /* Only motion that comes and goes gains, and what gains is the calm:
+     * unless the calmest stretch has under a sixteenth of the busiest's
+     * share of nonzero details, the single step stays, unmeasured. */
+    double dense_min = INFINITY, dense_max = 0;
+    for (uint32_t g = 0; g < p.regions; g++) {
+        size_t nonzero = 0, values = 0;
+        for (uint32_t i = first[g]; i < first[g + 1]; i++) {
+            if (L->nodes[i].level == 0)
+                continue;
+            double step = node_step(e, base, i);
+            const float *row = sample + (size_t)i * ns;
+            for (size_t c = 0; c < ns; c++)
+                nonzero += mw_quantize(row[c], step) != 0;
+            values += ns;
+        }
+        if (!values)
+            continue;
+        double dense = (double)nonzero / (double)values;
+        dense_min = dense < dense_min ? dense : dense_min;
+        dense_max = dense > dense_max ? dense : dense_max;
+    }
+    if (!(dense_max > 16 * dense_min))
+        goto done;
+    /* Every class's error, from the sample. */
     for (uint32_t k = 0; k < K; k++) {
         memset(e->step_class, (int)k, L->count);
         for (uint32_t i = 0; i < L->count; i++) {
-            size_t cell = (size_t)(L->nodes[i].s / p.width) * K + k;
-            if (code_packet(e, &b, i, i + 1, 0, nsub, base, 0.0, 1) < 0)
-                goto done;
-            p.r[cell] += (double)b.size * scale;
             double step = node_step(e, base, i), sse = 0;
             const float *row = sample + (size_t)i * ns;
             for (size_t c = 0; c < ns; c++) {
                 double v = row[c], err = v - mw_quantize(v, step) * step;
                 sse += err * err;
             }
-            p.d[cell] += sse * L->norm[i] * L->norm[i];
+            p.d[(size_t)(L->nodes[i].s / p.width) * K + k] += sse * L->norm[i] * L->norm[i];
         }
     }
-    /* What restarting the chain costs where a stretch begins. */
     memset(e->step_class, STEP_UNIT, L->count);
-    for (uint32_t i = 0; i < L->count; i++) {
-        uint32_t g = L->nodes[i].s / p.width;
-        if (L->nodes[i].level != 0 || L->prev0[i] == MW_NO_NODE ||
-            L->nodes[L->prev0[i]].s / p.width == g)
-            continue;
-        if (code_packet(e, &b, i, i + 1, 0, nsub, base, 0.0, 1) < 0)
+    /* The bytes: first at the unit and an octave either way only, the rest
+     * of the classes out of reach; the whole range when that already
+     * saves. The classes between the measured octaves are interpolated. */
+    for (uint32_t g = 0; g < p.regions; g++)
+        for (uint32_t k = 0; k < K; k++)
+            p.r[(size_t)g * K + k] = INFINITY;
+    static const uint32_t near[] = {STEP_UNIT, STEP_UNIT - 2, STEP_UNIT + 2};
+    for (int i = 0; i < 3; i++)
+        if (stretch_rates(e, &p, first, base, near[i], &b) < 0)
             goto done;
-        double chained = (double)b.size;
-        if (code_packet(e, &b, i, i + 1, 0, nsub, base, 0.0, 0) < 0)
-            goto done;
-        p.change[g] = ((double)b.size > chained ? (double)b.size - chained : 0.0) * scale;
-    }
     double d_one = 0, r_one = 0;
     for (uint32_t g = 0; g < p.regions; g++) {
         d_one += p.d[(size_t)g * K + STEP_UNIT];
@@ -982,34 +1075,21 @@ static void allocate_steps(mw_encoder *e, double base, const float *sample, size
     }
     if (!(d_one > 0) || !(r_one > 0))
         goto done;
-    /* Bisect lambda for the plan whose error is nearest d_one: the plans
-     * either side of it bracket the bytes at d_one exactly, and the base
-     * is adjusted to the real error afterwards (choose_quantiser). */
-    double lo = d_one / r_one * 1e-6, hi = d_one / r_one * 1e6;
-    double d_lo = 0, r_lo = 0, d_hi = 0, r_hi = 0;
-    for (int it = 0; it < 48; it++) {
-        double mid = sqrt(lo * hi), d, r;
-        plan_classes(&p, mid, &d, &r);
-        if (d <= d_one) {
-            lo = mid;
-            d_lo = d;
-            r_lo = r;
-            memcpy(best, p.path, p.regions);
-        } else {
-            hi = mid;
-            d_hi = d;
-            r_hi = r;
-            memcpy(p.from, p.path, p.regions); /* from is free once a plan is made */
-        }
+    double saving = 0;
+    for (int stage = 0; stage < 2; stage++) {
+        if (stage == 1 && (stretch_rates(e, &p, first, base, 0, &b) < 0 ||
+                           stretch_rates(e, &p, first, base, K - 1, &b) < 0))
+            goto done;
+        for (uint32_t g = 0; g < p.regions; g++)
+            for (uint32_t k = 1; k < K; k += 2)
+                p.r[(size_t)g * K + k] = 0.5 * (p.r[(size_t)g * K + k - 1] + p.r[(size_t)g * K + k + 1]);
+        saving = plan_nearest(&p, d_one, r_one, plan, other);
+        /* Worth going on, and worth it at all, only beyond the estimates'
+         * noise (the rates come from part of the vertices, the errors from
+         * a sample). */
+        if (!(saving > (stage ? 0.03 : 0.015) * r_one))
+            goto done;
     }
-    if (!(r_lo > 0) || !(r_hi > 0) || !(d_hi > d_lo))
-        goto done;
-    double r_at = r_lo + (r_hi - r_lo) * (d_one - d_lo) / (d_hi - d_lo);
-    /* Worth it only when it saves more than the estimates' noise (the
-     * rates come from nodes coded alone, on part of the vertices). */
-    if (!(r_at < r_one * 0.95))
-        goto done;
-    const uint8_t *plan = d_one / d_lo < d_hi / d_one ? best : p.from;
     for (uint32_t i = 0; i < L->count; i++)
         e->step_class[i] = plan[L->nodes[i].s / p.width];
     *adapted = 1;
@@ -1020,7 +1100,9 @@ done:
     free(p.change);
     free(p.path);
     free(p.from);
-    free(best);
+    free(plan);
+    free(other);
+    free(first);
 }
 
 /* Chooses the quantiser (base step, threshold) for the segment. */
