@@ -1081,7 +1081,7 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
    * rmse mode) the step varies along time: coarser where the motion is
    * busy, finer where the surface is calm, which reaches the same overall
    * error in fewer bytes when the motion comes and goes (a cloth that
-   * falls and settles: 11% fewer at rmse 5e-4) and leaves it alone when it
+   * falls and settles: 14% fewer at rmse 5e-4) and leaves it alone when it
    * does not. One step gives every stretch of time the same error.
    */
   g_object_class_install_property (gobject_class, PROP_UNIFORM_STEPS,

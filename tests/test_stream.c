@@ -275,6 +275,60 @@ static void check_chains(const mw_anim *a)
     pktlist_free(&pk);
 }
 
+/* A chain restarts where the step changes along time (the cloth's busy
+ * start is coarser than its rest): losing the packets around the change,
+ * one at a time, the chained packets after it get a stand-in from before
+ * the change, whose integers are in the other step; rescaled by the two
+ * packets' steps, the error stays near that of any lost reference
+ * (measured: worst rmse/diag 0.015 of the diagonal; without the rescale
+ * 0.107). */
+static void check_step_change(const mw_anim *a)
+{
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.packet_bytes = 300;
+    s.rmse = 5e-4;
+    pktlist pk = {0};
+    CHECK(encode_anim(&s, a, &pk) == 0);
+    size_t n = (size_t)a->num_vertices * 3 * a->num_frames;
+    float *out = malloc(n * sizeof(float));
+    size_t change = 0;
+    float prev = 0;
+    for (size_t i = 0; i < pk.n && !change; i++) {
+        if (pk.meta[i].type != MW_PACKET_NODES)
+            continue;
+        float step;
+        memcpy(&step, nodes_flags(pk.data[i], pk.size[i]) - 4, sizeof(step));
+        if (prev > 0 && step != prev)
+            change = i;
+        prev = step;
+    }
+    CHECKF(change > 0, "no step change in the cloth at rmse 5e-4");
+    double worst = 0;
+    size_t tried = 0;
+    for (size_t lost = change; change && lost < pk.n && lost < change + 6; lost++) {
+        if (pk.meta[lost].type != MW_PACKET_NODES)
+            continue;
+        pktlist drop = {0};
+        for (size_t i = 0; i < pk.n; i++)
+            if (i != lost)
+                pktlist_push(&drop, &pk.meta[i]);
+        uint64_t nf;
+        CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames,
+                             a->num_vertices, &nf) == 0);
+        CHECK(nf == a->num_frames);
+        mw_metrics m = compare_frames(a, out);
+        worst = m.rmse_diag > worst || !isfinite(m.rmse_diag) ? m.rmse_diag : worst;
+        tried++;
+        pktlist_free(&drop);
+    }
+    CHECKF(tried >= 3 && worst < 0.02, "a packet lost at the step change: worst rmse/diag %g over %zu",
+           worst, tried);
+    printf("one lost packet at the step change (%zu tried): rmse/diag worst %.3g\n", tried, worst);
+    free(out);
+    pktlist_free(&pk);
+}
+
 int main(void)
 {
     mw_anim a;
@@ -294,6 +348,10 @@ int main(void)
     check_prefixes(&a, &s, "paper profile (velocity)");
     check_reset_and_seek(&a);
     check_chains(&a);
+    mw_anim_free(&a);
+    if (make_cloth(&a, 400, 0) < 0) /* the whole drape: it settles */
+        return 1;
+    check_step_change(&a);
     mw_anim_free(&a);
     if (make_cloth(&a, 60, 700) < 0)
         return 1;
