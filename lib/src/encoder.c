@@ -3,8 +3,9 @@
  *
  * Frames are buffered until a segment is full (or the input ends), in the
  * vertex traversal order of topology.c. A segment is then pre-filtered
- * against its key, transformed along time, quantised and cut into packets
- * of a few nodes each. The buffer is reused in place for the coefficients
+ * against its key, transformed along time, quantised (with a step that can
+ * vary along time, allocate_steps) and cut into packets of a few nodes
+ * each. The buffer is reused in place for the coefficients
  * (one row per node, in transmission order), then for their quantised
  * values, which the packets are coded from directly, so encoder memory is
  * about V x segment length: the raw frames of a segment (or its node rows,
