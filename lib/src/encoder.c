@@ -864,14 +864,17 @@ static void predictive_quantiser(mw_encoder *e, double *base, double want)
  * overall for fewer bytes, and fewer of them at the busy start, where a
  * stream has the least time to send them.
  *
- * The segment is cut into stretches of time (the nodes starting in each);
- * every stretch gets the class whose rate plus lambda times error is
- * least, rates measured by coding the nodes with every class on the first
- * vertices, errors estimated on the rate search's sample, and a change of
- * class charged what the unchained first scaling node costs more. The
- * classes follow by dynamic programming; lambda is bisected so that the
- * estimated error stays the one the single step had. Time order only: the
- * other orders mix the stretches within packets.
+ * The segment is cut into stretches of time (the nodes starting in each)
+ * and every stretch gets a class: errors estimated on the rate search's
+ * sample, bytes measured by coding each stretch as a packet on some of the
+ * vertices (stretch_rates), a change of class charged what restarting the
+ * chain there costs, error + lambda x bytes minimised over the stretches
+ * by dynamic programming (plan_classes), lambda bisected until the
+ * estimated error is the single step's (plan_nearest). A plan that does
+ * not promise a few percent stays unused, and a segment with no calm
+ * stretch is not measured at all. choose_quantiser then searches the base
+ * again on the real error. Time order only: the other orders mix the
+ * stretches within packets.
  */
 typedef struct step_plan {
     uint32_t regions, width, classes;
