@@ -752,11 +752,12 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
 
 /* What stands in for reference node want of segment g over positions
  * [r0, r1) when it is lost: the latest earlier reference held, rescaled
- * to want's quantiser step (the steps of a segment's nodes differ by their
- * norms, §6 of doc/format.md, and packets' Δ can differ too; a chained
- * packet has its reference's Δ, step), or zeros if there is none. The
- * difference, about the motion between the two, then runs on through the
- * chained packets to the end of the segment. */
+ * to want's quantiser step, or zeros if there is none. Node steps differ
+ * by their norms (§6 of doc/format.md) and by their packets' Δ, which can
+ * change along time: step is the waiting packet's Δ, which our encoder
+ * gives a chained packet's reference too. The difference, about the
+ * motion between the two, then runs on through the chained packets to the
+ * end of the segment. */
 static void stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, uint32_t r1,
                      double step, int32_t *out)
 {
