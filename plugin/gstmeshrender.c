@@ -15,8 +15,11 @@
  * direction given by #GstMeshRender:azimuth and #GstMeshRender:elevation, just
  * far enough for the box's eight corners to fit the view. With the default
  * #GstMeshRender:camera=first-frame the box of the first frame is kept for
- * the whole stream, so motion is visible; per-frame refits every frame.
- * The y axis is up (like the cloth pattern and the OBJ files).
+ * the whole stream, so motion is visible; per-frame refits every frame;
+ * fixed fits the box given in #GstMeshRender:view-box instead of the
+ * mesh's, so that every clip rendered with the same settings gets the same
+ * view (a renderfarm's shots, a test's reference pictures). The y axis is
+ * up (like the cloth pattern and the OBJ files).
  *
  * Shading: smooth vertex normals, recomputed every frame from the topology
  * (area-weighted face normals), one directional light fixed to the camera
@@ -38,8 +41,12 @@
  * ## Properties
  * - `width`, `height` (1 to 16384, default 640 and 480): the output size
  *   where downstream caps leave it open.
- * - `camera` (`first-frame`, default, or `per-frame`): keep the view fitted
- *   to the first frame, or refit every frame.
+ * - `camera` (`first-frame`, default, `per-frame` or `fixed`): keep the
+ *   view fitted to the first frame, refit every frame, or fit `view-box`.
+ * - `view-box` (six numbers, `<min x, min y, min z, max x, max y, max z>`,
+ *   default empty): the box `camera=fixed` fits. Without a usable one (six
+ *   finite numbers, min ≤ max, some extent) `fixed` warns once and fits the
+ *   first frame.
  * - `azimuth` (-360 to 360 degrees, default 30): view direction around the
  *   y axis; 0 looks from +z, 90 from +x.
  * - `elevation` (-90 to 90 degrees, default 20): view angle above the
@@ -201,7 +208,8 @@ mesh_gl_load (void)
 typedef enum
 {
   GST_MESH_RENDER_CAMERA_FIRST_FRAME,
-  GST_MESH_RENDER_CAMERA_PER_FRAME
+  GST_MESH_RENDER_CAMERA_PER_FRAME,
+  GST_MESH_RENDER_CAMERA_FIXED
 } GstMeshRenderCamera;
 
 typedef enum
@@ -220,6 +228,8 @@ gst_mesh_render_camera_get_type (void)
     {GST_MESH_RENDER_CAMERA_FIRST_FRAME,
         "Fit the first frame and keep that view", "first-frame"},
     {GST_MESH_RENDER_CAMERA_PER_FRAME, "Refit every frame", "per-frame"},
+    {GST_MESH_RENDER_CAMERA_FIXED, "Fit the view-box property's box",
+        "fixed"},
     {0, NULL, NULL}
   };
 
@@ -282,7 +292,8 @@ enum
   PROP_COLOR,
   PROP_WIRE_COLOR,
   PROP_GRID,
-  PROP_GRID_COLOR
+  PROP_GRID_COLOR,
+  PROP_VIEW_BOX
 };
 
 /* An axis-aligned box, as centre and half extents. */
@@ -300,6 +311,8 @@ typedef struct
   gboolean wireframe;
   guint background, color, wire_color, grid_color;
   GstMeshRenderGrid grid;
+  gboolean have_view_box;       /* view_box holds six numbers */
+  double view_box[6];           /* min x y z, max x y z, for camera=fixed */
 } MeshRenderSettings;
 
 #define GST_TYPE_MESH_RENDER (gst_mesh_render_get_type ())
@@ -335,6 +348,7 @@ struct _GstMeshRender
 
   MeshBox fit;                  /* the box the camera is fitted to */
   gboolean fitted;
+  gboolean warned_view_box;     /* camera=fixed without a usable view-box */
 
   OSMesaContext ctx;
   guint8 *pixels;               /* what OSMesa renders into, bottom-up RGBA */
@@ -952,8 +966,28 @@ gst_mesh_render_transform (GstBaseTransform * trans, GstBuffer * inbuf,
   good = gst_mesh_render_load (self, map.data, nv, &box);
   gst_buffer_unmap (inbuf, &map);
 
-  /* The camera: refit per frame, or once from the first frame whose box is
-   * usable; until then (and for unusable boxes) a unit box. */
+  /* The camera: the given box, or refit per frame, or once from the first
+   * frame whose box is usable; until then (and for unusable boxes) a unit
+   * box. */
+  if (s.camera == GST_MESH_RENDER_CAMERA_FIXED) {
+    MeshBox given;
+    gboolean ok = s.have_view_box;
+
+    for (i = 0; ok && i < 3; i++) {
+      given.center[i] = 0.5 * s.view_box[i] + 0.5 * s.view_box[i + 3];
+      given.half[i] = 0.5 * s.view_box[i + 3] - 0.5 * s.view_box[i];
+      ok = given.half[i] >= 0.0;
+    }
+    if (ok && box_usable (&given)) {
+      self->fit = given;
+      self->fitted = TRUE;
+    } else if (!self->warned_view_box) {
+      self->warned_view_box = TRUE;
+      GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS, (NULL),
+          ("camera=fixed needs a view-box of six finite numbers, min <= max, "
+              "with some extent: fitting the first frame instead"));
+    }
+  }
   if (box_usable (&box) && (!self->fitted
           || s.camera == GST_MESH_RENDER_CAMERA_PER_FRAME)) {
     self->fit = box;
@@ -1225,6 +1259,7 @@ gst_mesh_render_start (GstBaseTransform * trans)
   gst_video_info_init (&self->vinfo);
   self->fitted = FALSE;
   self->warned_points = FALSE;
+  self->warned_view_box = FALSE;
   self->reinit = TRUE;
   return TRUE;
 }
@@ -1295,6 +1330,23 @@ gst_mesh_render_set_property (GObject * object, guint prop_id,
     case PROP_GRID_COLOR:
       self->props.grid_color = g_value_get_uint (value);
       break;
+    case PROP_VIEW_BOX:{
+      guint n = gst_value_array_get_size (value), k;
+
+      /* Six finite numbers, else none (camera=fixed then says so). */
+      self->props.have_view_box = n == 6;
+      for (k = 0; k < n && self->props.have_view_box; k++) {
+        const GValue *v = gst_value_array_get_value (value, k);
+        double d = G_VALUE_HOLDS_DOUBLE (v) ? g_value_get_double (v)
+            : G_VALUE_HOLDS_INT (v) ? (double) g_value_get_int (v) : NAN;
+
+        self->props.have_view_box = isfinite (d);
+        self->props.view_box[k] = d;
+      }
+      if (n && !self->props.have_view_box)
+        GST_WARNING_OBJECT (self, "view-box needs six finite numbers");
+      break;
+    }
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -1352,6 +1404,19 @@ gst_mesh_render_get_property (GObject * object, guint prop_id,
     case PROP_GRID_COLOR:
       g_value_set_uint (value, self->props.grid_color);
       break;
+    case PROP_VIEW_BOX:{
+      guint k;
+
+      for (k = 0; self->props.have_view_box && k < 6; k++) {
+        GValue v = G_VALUE_INIT;
+
+        g_value_init (&v, G_TYPE_DOUBLE);
+        g_value_set_double (&v, self->props.view_box[k]);
+        gst_value_array_append_value (value, &v);
+        g_value_unset (&v);
+      }
+      break;
+    }
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -1410,7 +1475,8 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
    *
    * first-frame fits the view to the first frame with a usable bounding box
    * and keeps it until the vertex count changes or the element stops;
-   * per-frame refits every frame (the mesh stays centred, motion is hidden).
+   * per-frame refits every frame (the mesh stays centred, motion is hidden);
+   * fixed fits #GstMeshRender:view-box, the same view whatever the mesh.
    */
   g_object_class_install_property (gobject_class, PROP_CAMERA,
       g_param_spec_enum ("camera", "Camera", "How the view follows the mesh",
@@ -1512,6 +1578,20 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
       g_param_spec_uint ("grid-color", "Grid color",
           "Grid colour to use (big-endian ARGB)", 0, G_MAXUINT32,
           DEFAULT_GRID_COLOR, rw));
+  /**
+   * GstMeshRender:view-box:
+   *
+   * The box camera=fixed fits, as min x, min y, min z, max x, max y,
+   * max z, e.g. `view-box="<-0.2, 0.0, -0.2, 0.2, 0.25, 0.2>"` for the
+   * cloth pattern's scene. Azimuth, elevation, distance and fov apply as
+   * for a mesh's box. Empty by default.
+   */
+  g_object_class_install_property (gobject_class, PROP_VIEW_BOX,
+      gst_param_spec_array ("view-box", "View box",
+          "The box camera=fixed fits: <min x, min y, min z, max x, max y, "
+          "max z>", g_param_spec_double ("coordinate", "Coordinate",
+              "A coordinate of the box", -G_MAXDOUBLE, G_MAXDOUBLE, 0.0,
+              rw), rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

@@ -986,15 +986,16 @@ test_caps_change (void)
   mesh_free (&sphere);
 }
 
-/* first-frame keeps the view, so motion shows; per-frame refits. distance
- * and azimuth move the camera. */
+/* first-frame keeps the view, so motion shows; per-frame refits; fixed
+ * fits view-box (the mesh's own box gives the first-frame picture, one
+ * twice as big a smaller mesh). distance and azimuth move the camera. */
 static void
 test_camera (void)
 {
   Mesh torus = mesh_torus (32, 16, 1.0f, 0.4f);
   float *moved = g_memdup2 (torus.xyz, 12 * (gsize) torus.nv);
   const char *modes[] = { BLACK " camera=first-frame", BLACK " camera=per-frame" };
-  Image *a[2], *b[2], *far, *side;
+  Image *a[2], *b[2], *far, *side, *own, *big, *nobox;
   double ax, ay, bx, by;
   guint i, na, nf;
 
@@ -1021,13 +1022,28 @@ test_camera (void)
 
   far = render (&torus, BLACK " distance=2");
   side = render (&torus, BLACK " azimuth=90");
-  CHECK (far && side && a[0]);
-  if (far && side && a[0]) {
+  own = render (&torus, BLACK " camera=fixed view-box=<-1.4,-0.4,-1.4,1.4,0.4,1.4>");
+  big = render (&torus, BLACK " camera=fixed view-box=<-2.8,-0.8,-2.8,2.8,0.8,2.8>");
+  nobox = render (&torus, BLACK " camera=fixed"); /* warns, fits the first frame */
+  CHECK (far && side && a[0] && own && big && nobox);
+  if (far && side && a[0] && own && big && nobox) {
+    guint nb;
+
     na = count_mesh_pixels (a[0], NULL, NULL);
     nf = count_mesh_pixels (far, NULL, NULL);
+    nb = count_mesh_pixels (big, NULL, NULL);
     CHECKF (nf < na / 2 && nf > na / 8, "distance=2: %u vs %u pixels", nf, na);
     CHECKF (psnr (side, a[0]) < 30.0, "azimuth=90 looks like 30");
+    CHECKF (psnr (own, a[0]) >= PSNR_THRESHOLD_DB, "fixed on the mesh's box: %.1f dB",
+        psnr (own, a[0]));
+    CHECKF (nb < na / 2 && nb > na / 8, "fixed on a box twice as big: %u vs %u pixels",
+        nb, na);
+    CHECKF (psnr (nobox, a[0]) >= PSNR_THRESHOLD_DB, "fixed without a box: %.1f dB",
+        psnr (nobox, a[0]));
   }
+  image_free (own);
+  image_free (big);
+  image_free (nobox);
   for (i = 0; i < 2; i++) {
     image_free (a[i]);
     image_free (b[i]);
