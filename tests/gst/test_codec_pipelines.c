@@ -555,6 +555,32 @@ GST_START_TEST (test_play_vs_wait_starved)
 
 GST_END_TEST;
 
+/* meshwaveenc's uniform-steps reaches the library: on the whole cloth
+ * drape, which settles, the default's steps along time make a smaller
+ * stream than one step a segment at the same rmse. */
+GST_START_TEST (test_uniform_steps)
+{
+  gchar *dir = make_temp_dir ();
+  gchar *a = g_build_filename (dir, "steps.mwv", NULL);
+  gchar *b = g_build_filename (dir, "uniform.mwv", NULL);
+  gchar *ad = NULL, *bd = NULL;
+  gsize as, bs;
+
+  encode_cloth (a, 400, "rmse=5e-4");
+  encode_cloth (b, 400, "rmse=5e-4 uniform-steps=true");
+  fail_unless (g_file_get_contents (a, &ad, &as, NULL));
+  fail_unless (g_file_get_contents (b, &bd, &bs, NULL));
+  fail_unless (as > 0 && as < bs, "steps along time: %" G_GSIZE_FORMAT
+      " bytes, one step: %" G_GSIZE_FORMAT, as, bs);
+  g_free (ad);
+  g_free (bd);
+  g_free (a);
+  g_free (b);
+  remove_temp_dir (dir);
+}
+
+GST_END_TEST;
+
 static Suite *
 codec_pipelines_suite (void)
 {
@@ -569,6 +595,7 @@ codec_pipelines_suite (void)
   tcase_add_test (tc, test_typefind_decodebin);
   tcase_add_test (tc, test_live_latency);
   tcase_add_test (tc, test_play_vs_wait_starved);
+  tcase_add_test (tc, test_uniform_steps);
   return s;
 }
 
