@@ -173,6 +173,22 @@ static uint8_t *nodes_flags(uint8_t *p, size_t size)
     return at < size ? p + at : NULL;
 }
 
+/* Decodes every packet but `lost`, playing on (best effort), into out and
+ * measures it against the original. */
+static mw_metrics decode_without(const pktlist *pk, size_t lost, const mw_anim *a, float *out)
+{
+    pktlist drop = {0};
+    for (size_t i = 0; i < pk->n; i++)
+        if (i != lost)
+            pktlist_push(&drop, &pk->meta[i]);
+    uint64_t nf = 0;
+    CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames, a->num_vertices,
+                         &nf) == 0);
+    CHECK(nf == a->num_frames);
+    pktlist_free(&drop);
+    return compare_frames(a, out);
+}
+
 /* Chained packets (each one's scaling nodes predicted from the last one
  * before it): in any arrival order the decoder waits for references and
  * gives the same frames bit for bit; a lost one costs only approximate
@@ -228,21 +244,13 @@ static void check_chains(const mw_anim *a)
         uint8_t *lf = nodes_flags(pk.data[lost], pk.size[lost]);
         if (!lf || !(*lf & 1))
             continue;
-        pktlist drop = {0};
-        for (size_t i = 0; i < pk.n; i++)
-            if (i != lost)
-                pktlist_push(&drop, &pk.meta[i]);
-        CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames,
-                             a->num_vertices, &nf) == 0);
-        CHECK(nf == a->num_frames);
+        mw_metrics m = decode_without(&pk, lost, a, out);
         for (size_t i = 0; i < n; i++)
             finite &= isfinite(out[i]) != 0;
-        mw_metrics m = compare_frames(a, out);
         worst = m.rmse_diag > worst ? m.rmse_diag : worst;
         sum += m.rmse_diag;
         tried++;
         exact_after &= memcmp(out + later, ref + later, (n - later) * sizeof(float)) == 0;
-        pktlist_free(&drop);
     }
     CHECKF(tried >= 3, "segment 0 has %zu chained packets", tried);
     CHECK(finite);
@@ -297,8 +305,11 @@ static void check_step_change(const mw_anim *a)
     for (size_t i = 0; i < pk.n && !change; i++) {
         if (pk.meta[i].type != MW_PACKET_NODES)
             continue;
-        float step;
-        memcpy(&step, nodes_flags(pk.data[i], pk.size[i]) - 4, sizeof(step));
+        const uint8_t *f = nodes_flags(pk.data[i], pk.size[i]);
+        float step = 0;
+        CHECK(f != NULL);
+        if (f)
+            memcpy(&step, f - 4, sizeof(step)); /* the step is just before the flags */
         if (prev > 0 && step != prev)
             change = i;
         prev = step;
@@ -309,18 +320,9 @@ static void check_step_change(const mw_anim *a)
     for (size_t lost = change; change && lost < pk.n && lost < change + 6; lost++) {
         if (pk.meta[lost].type != MW_PACKET_NODES)
             continue;
-        pktlist drop = {0};
-        for (size_t i = 0; i < pk.n; i++)
-            if (i != lost)
-                pktlist_push(&drop, &pk.meta[i]);
-        uint64_t nf;
-        CHECK(decode_packets(&drop, drop.n, MW_FRAME_BEST_EFFORT, out, a->num_frames,
-                             a->num_vertices, &nf) == 0);
-        CHECK(nf == a->num_frames);
-        mw_metrics m = compare_frames(a, out);
+        mw_metrics m = decode_without(&pk, lost, a, out);
         worst = m.rmse_diag > worst || !isfinite(m.rmse_diag) ? m.rmse_diag : worst;
         tried++;
-        pktlist_free(&drop);
     }
     CHECKF(tried >= 3 && worst < 0.02, "a packet lost at the step change: worst rmse/diag %g over %zu",
            worst, tried);

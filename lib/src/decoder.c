@@ -769,8 +769,11 @@ static void stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, u
     }
     const int32_t *q = a->q + (size_t)r0 * 3;
     double k = g->L->norm[a->node] > 0 ? g->L->norm[want] / g->L->norm[a->node] : 1.0;
-    if (d->h.profile == MW_PROFILE_DEFAULT && step > 0 && a->step > 0)
-        k *= a->step / step;
+    /* Both steps are finite and positive (packet.c), but a corrupt pair can
+     * overflow their ratio, and 0 x inf would reach the integer cast. */
+    double ratio = a->step / step;
+    if (d->h.profile == MW_PROFILE_DEFAULT && isfinite(ratio) && ratio > 0)
+        k *= ratio;
     for (size_t i = 0; i < cnt; i++) {
         double v = floor((double)q[i] * k + 0.5);
         out[i] = (int32_t)(v > MW_COEF_MAX ? MW_COEF_MAX : v < -MW_COEF_MAX ? -MW_COEF_MAX : v);

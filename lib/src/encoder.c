@@ -294,9 +294,31 @@ static int32_t quantize_value(const mw_encoder *e, double c, double step, double
     return mw_quantize(c, step);
 }
 
-/* Values estimate_sse quantises at a time: a constant trip count lets the
- * compiler vectorise it. */
+/* Values sample_row_sse quantises at a time: a constant trip count lets
+ * the compiler vectorise it. */
 #define SSE_RUN 32
+
+/* The squared rounding errors of a node's ns sampled coefficients at step. */
+static double sample_row_sse(const mw_encoder *e, const float *row, size_t ns, double step,
+                             double threshold)
+{
+    double s = 0;
+    size_t c = 0;
+    for (; c + SSE_RUN <= ns; c += SSE_RUN) {
+        double e2[SSE_RUN];
+        for (int k = 0; k < SSE_RUN; k++) {
+            double v = row[c + k], err = v - quantize_value(e, v, step, threshold) * step;
+            e2[k] = err * err;
+        }
+        for (int k = 0; k < SSE_RUN; k++) /* in order: the sum of one at a time */
+            s += e2[k];
+    }
+    for (; c < ns; c++) {
+        double v = row[c], err = v - quantize_value(e, v, step, threshold) * step;
+        s += err * err;
+    }
+    return s;
+}
 
 /* Estimated squared position error summed over the sampled coefficients
  * (ns of every node, node after node), weighted by each node's energy in
@@ -307,25 +329,9 @@ static double estimate_sse(const mw_encoder *e, const float *sample, size_t ns, 
 {
     double sse = 0;
     const mw_layout *L = &e->layout;
-    for (uint32_t i = 0; i < L->count; i++) {
-        double step = node_step(e, base, i), w2 = L->norm[i] * L->norm[i], s = 0;
-        const float *row = sample + (size_t)i * ns;
-        size_t c = 0;
-        for (; c + SSE_RUN <= ns; c += SSE_RUN) {
-            double e2[SSE_RUN];
-            for (int k = 0; k < SSE_RUN; k++) {
-                double v = row[c + k], err = v - quantize_value(e, v, step, threshold) * step;
-                e2[k] = err * err;
-            }
-            for (int k = 0; k < SSE_RUN; k++) /* in order: the sum of one at a time */
-                s += e2[k];
-        }
-        for (; c < ns; c++) {
-            double v = row[c], err = v - quantize_value(e, v, step, threshold) * step;
-            s += err * err;
-        }
-        sse += s * w2;
-    }
+    for (uint32_t i = 0; i < L->count; i++)
+        sse += sample_row_sse(e, sample + (size_t)i * ns, ns, node_step(e, base, i), threshold) *
+               (L->norm[i] * L->norm[i]);
     return sse;
 }
 
@@ -1048,18 +1054,13 @@ static void allocate_steps(mw_encoder *e, double base, const float *sample, size
     }
     if (!(dense_max > 16 * dense_min))
         goto done;
-    /* Every class's error, from the sample. */
+    /* Every class's error, from the sample, weighted as estimate_sse's. */
     for (uint32_t k = 0; k < K; k++) {
         memset(e->step_class, (int)k, L->count);
-        for (uint32_t i = 0; i < L->count; i++) {
-            double step = node_step(e, base, i), sse = 0;
-            const float *row = sample + (size_t)i * ns;
-            for (size_t c = 0; c < ns; c++) {
-                double v = row[c], err = v - mw_quantize(v, step) * step;
-                sse += err * err;
-            }
-            p.d[(size_t)(L->nodes[i].s / p.width) * K + k] += sse * L->norm[i] * L->norm[i];
-        }
+        for (uint32_t i = 0; i < L->count; i++)
+            p.d[(size_t)(L->nodes[i].s / p.width) * K + k] +=
+                sample_row_sse(e, sample + (size_t)i * ns, ns, node_step(e, base, i), 0.0) *
+                (L->norm[i] * L->norm[i]);
     }
     memset(e->step_class, STEP_UNIT, L->count);
     /* The bytes: first at the unit and an octave either way only, the rest
