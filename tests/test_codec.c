@@ -401,6 +401,105 @@ static void test_steps(void)
     free(out);
 }
 
+/* Keys in traversal order of frame f of a (the encoder's layout). */
+static float *traversal_frame(const mw_anim *a, const mw_topology *t, uint32_t f)
+{
+    float *pos = malloc((size_t)t->nv * 3 * sizeof(*pos));
+    for (uint32_t r = 0; pos && r < t->nv; r++)
+        memcpy(pos + 3 * (size_t)r, a->positions + ((size_t)f * a->num_vertices + t->order[r]) * 3,
+               3 * sizeof(*pos));
+    return pos;
+}
+
+/* Format version 3 keys (one coefficient-coder node) against version 1's
+ * grid coding: the same positions, fewer bytes on a draped cloth; a node
+ * key is corrupt in an older stream; a grid too fine for the coefficient
+ * coder falls back to the old coding; every truncation is corrupt. */
+static void test_keys(void)
+{
+    mw_topology t = {0};
+    mw_coeftables *tab = NULL;
+    CHECK(mw_topology_build(&t, cloth.num_vertices, cloth.triangles, cloth.num_triangles) == MW_OK);
+    CHECK(mw_coeftables_build(&tab, &t) == MW_OK);
+    size_t n = (size_t)t.nv * 3;
+    float *pos = traversal_frame(&cloth, &t, 60); /* draped: curved */
+    float *dec_node = malloc(n * sizeof(float)), *dec_grid = malloc(n * sizeof(float));
+    float *back = malloc(n * sizeof(float));
+    CHECK(pos && dec_node && dec_grid && back);
+    if (!pos || !dec_node || !dec_grid || !back || !tab)
+        goto out;
+    double step = 1e-4 * 0.5;
+    mw_bytes node, grid;
+    mw_bytes_init(&node);
+    mw_bytes_init(&grid);
+    CHECK(mw_key_write(&node, &t, tab, pos, step, dec_node) == MW_OK);
+    CHECK(mw_key_write(&grid, &t, NULL, pos, step, dec_grid) == MW_OK);
+    CHECK(node.size > 0 && node.buf[0] == 2 && grid.buf[0] == 1);
+    CHECK(memcmp(dec_node, dec_grid, n * sizeof(float)) == 0);
+    printf("key of the draped cloth (%u vertices): node %zu bytes, grid %zu bytes\n", t.nv,
+           node.size, grid.size);
+    CHECKF(node.size * 20 < grid.size * 19, "node key %zu bytes, grid key %zu", node.size, grid.size);
+    {
+        /* The flat disc it starts as, where parallelograms are exact. */
+        float *flat = traversal_frame(&cloth, &t, 0);
+        mw_bytes fn, fg;
+        mw_bytes_init(&fn);
+        mw_bytes_init(&fg);
+        CHECK(flat && mw_key_write(&fn, &t, tab, flat, step, back) == MW_OK &&
+              mw_key_write(&fg, &t, NULL, flat, step, back) == MW_OK);
+        printf("key of the flat cloth: node %zu bytes, grid %zu bytes\n", fn.size, fg.size);
+        CHECKF(fn.size * 5 < fg.size * 4, "node key %zu bytes, grid key %zu", fn.size, fg.size);
+        mw_bytes_free(&fn);
+        mw_bytes_free(&fg);
+        free(flat);
+    }
+    for (int version = 1; version <= MW_FORMAT_VERSION; version++) {
+        mw_reader r;
+        mw_reader_init(&r, node.buf, node.size);
+        int err = mw_key_read(&r, &t, tab, version, back);
+        CHECKF(version >= 3 ? err == MW_OK : err == MW_ECORRUPT, "version %d: %d", version, err);
+        if (version >= 3)
+            CHECK(err == MW_OK && memcmp(back, dec_node, n * sizeof(float)) == 0);
+        mw_reader_init(&r, grid.buf, grid.size);
+        CHECK(mw_key_read(&r, &t, tab, version, back) == MW_OK &&
+              memcmp(back, dec_grid, n * sizeof(float)) == 0);
+    }
+    /* Every shorter key is corrupt, never a crash (the reader's bounds). */
+    size_t bad = 0;
+    for (size_t len = 0; len < node.size; len++) {
+        mw_reader r;
+        mw_reader_init(&r, node.buf, len);
+        bad += mw_key_read(&r, &t, tab, MW_FORMAT_VERSION, back) == MW_ECORRUPT;
+    }
+    CHECKF(bad == node.size, "%zu of %zu truncations corrupt", bad, node.size);
+    /* A grid of more than 2^28 steps across: the old coding, still exact. */
+    double extent = 0;
+    for (int a = 0; a < 3; a++) {
+        float lo = INFINITY, hi = -INFINITY;
+        for (size_t i = a; i < n; i += 3) {
+            lo = pos[i] < lo ? pos[i] : lo;
+            hi = pos[i] > hi ? pos[i] : hi;
+        }
+        extent = hi - lo > extent ? hi - lo : extent;
+    }
+    double fine = extent / (double)(3u << 27); /* 1.5 x 2^28 steps on the widest axis */
+    node.size = 0;
+    CHECK(mw_key_write(&node, &t, tab, pos, fine, dec_node) == MW_OK && node.buf[0] == 1);
+    mw_reader r;
+    mw_reader_init(&r, node.buf, node.size);
+    CHECK(mw_key_read(&r, &t, tab, MW_FORMAT_VERSION, back) == MW_OK &&
+          memcmp(back, dec_node, n * sizeof(float)) == 0);
+    mw_bytes_free(&node);
+    mw_bytes_free(&grid);
+out:
+    free(pos);
+    free(dec_node);
+    free(dec_grid);
+    free(back);
+    mw_coeftables_free(&tab);
+    mw_topology_free(&t);
+}
+
 int main(void)
 {
     if (make_cloth(&cloth, 400, 0) < 0) {
@@ -413,6 +512,7 @@ int main(void)
     test_paper_cloth();
     test_levels();
     test_steps();
+    test_keys();
     test_real_data();
     mw_anim_free(&cloth);
     return check_done();

@@ -2,8 +2,8 @@
  * Frozen golden streams: a small deterministic animation encoded with fixed
  * settings must give exactly the bytes stored in tests/golden/, and the stored
  * streams must decode to exactly the stored frames. Either failing means the
- * bitstream or the decoder changed. tests/golden/v1 keeps the streams of
- * format version 1, which the decoder must still read. When that is intended (a new format
+ * bitstream or the decoder changed. tests/golden/v1 and v2 keep the streams
+ * of format versions 1 and 2, which the decoder must still read. When that is intended (a new format
  * version), regenerate them deliberately with
  *     MESHWAVE_UPDATE_GOLDEN=1 meson test -C build golden
  * and commit the new files with the change that explains them.
@@ -183,10 +183,12 @@ int main(void)
     mw_encoder_paper_settings(&s);
     s.packet_bytes = 256;
     golden_case("paper", &s, &a, update);
-    static const char *const v1[] = {"default", "default-segments-progressive",
-                                      "default-effort1", "paper"};
-    for (size_t i = 0; i < sizeof(v1) / sizeof(v1[0]); i++)
-        old_version_case("v1/", v1[i], 1, &a);
+    static const char *const old[] = {"default", "default-segments-progressive",
+                                       "default-effort1", "paper"};
+    for (size_t i = 0; i < sizeof(old) / sizeof(old[0]); i++) {
+        old_version_case("v1/", old[i], 1, &a);
+        old_version_case("v2/", old[i], 2, &a);
+    }
     mw_anim_free(&a);
     return check_done();
 }

@@ -145,14 +145,19 @@ static inline int64_t mw_unzigzag(uint32_t u)
 
 /* ---- keyframe.c: the positions a segment starts from ---- */
 
+typedef struct mw_coeftables mw_coeftables;
+
 /* Codes 3 * nv positions given in traversal order. step == 0 writes raw
  * float32; otherwise positions are quantised on a grid of that step and
- * predicted from earlier neighbours. decoded receives what the decoder will
- * rebuild. MW_EINVAL when step is too small for the positions' range. */
-int mw_key_write(mw_bytes *w, const mw_topology *t, const float *pos, double step,
-                 float *decoded);
-/* Reads a key written by mw_key_write. MW_ECORRUPT on a bad one. */
-int mw_key_read(mw_reader *r, const mw_topology *t, float *pos);
+ * predicted from earlier neighbours, by the coefficient coder with tab's
+ * stencils (the current format) or, with tab NULL, as format version 1
+ * did. decoded receives what the decoder will rebuild. MW_EINVAL when step
+ * is too small for the positions' range. */
+int mw_key_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const float *pos,
+                 double step, float *decoded);
+/* Reads a key written by mw_key_write into a stream of format version. MW_ECORRUPT
+ * on a bad one. */
+int mw_key_read(mw_reader *r, const mw_topology *t, mw_coeftables *tab, int version, float *pos);
 
 /* ---- coefcode.c: coefficient nodes ---- */
 
@@ -164,8 +169,8 @@ int mw_key_read(mw_reader *r, const mw_topology *t, float *pos);
  * across each edge), built once per stream by both sides, with the work
  * memory of the coder (stencils of recent vertex ranges, per-level
  * buffers) kept from packet to packet. One per encoder or decoder: coding
- * changes it, so it is not shared between threads. */
-typedef struct mw_coeftables mw_coeftables;
+ * changes it, so it is not shared between threads. (Declared above, for
+ * the keys.) */
 
 /* MW_OK or MW_ENOMEM; safe on any triangle list mw_topology_build took. */
 int mw_coeftables_build(mw_coeftables **out, const mw_topology *t);

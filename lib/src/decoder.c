@@ -387,7 +387,7 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
     }
     mw_reader r;
     mw_reader_init(&r, d->h.key, d->h.key_size);
-    if ((err = mw_key_read(&r, &d->topo, d->key0)) < 0) {
+    if ((err = mw_key_read(&r, &d->topo, d->ctab, d->h.version, d->key0)) < 0) {
         drop_header(d);
         return err;
     }
@@ -871,7 +871,7 @@ static int take_packet(mw_decoder *d, const uint8_t *data, size_t size, int conc
             mw_reader_init(&r, p.body, p.body_size);
             if (!key)
                 return MW_ENOMEM;
-            if ((err = mw_key_read(&r, &d->topo, key)) < 0) {
+            if ((err = mw_key_read(&r, &d->topo, d->ctab, d->h.version, key)) < 0) {
                 free(key);
                 return err;
             }

@@ -512,11 +512,11 @@ static void emit_key(mw_encoder *e, const float *frame0, double step)
     h.seg_start = e->seg_start;
     h.seg_frames = e->nbuf;
     mw_packet_head_write(&b, &h);
-    int err = mw_key_write(&b, &e->topo, frame0, key_step(e, step), e->key);
+    int err = mw_key_write(&b, &e->topo, e->ctab, frame0, key_step(e, step), e->key);
     if (err == MW_EINVAL) { /* grid too fine for this range: send it exactly */
         b.size = 0;
         mw_packet_head_write(&b, &h);
-        err = mw_key_write(&b, &e->topo, frame0, 0.0, e->key);
+        err = mw_key_write(&b, &e->topo, e->ctab, frame0, 0.0, e->key);
     }
     if (err < 0)
         e->error = 1;
@@ -1231,10 +1231,10 @@ static void emit_header(mw_encoder *e, const float *frame0)
     mw_bytes_init(&b);
     if (mw_topology_write(&topo, e->topo.nv, e->topo.tris, e->topo.nt) < 0)
         e->error = 1;
-    int kerr = mw_key_write(&key, &e->topo, frame0, key_step(e, 0.0), e->key);
+    int kerr = mw_key_write(&key, &e->topo, e->ctab, frame0, key_step(e, 0.0), e->key);
     if (kerr == MW_EINVAL) { /* grid too fine for this range: send it exactly */
         key.size = 0;
-        kerr = mw_key_write(&key, &e->topo, frame0, 0.0, e->key);
+        kerr = mw_key_write(&key, &e->topo, e->ctab, frame0, 0.0, e->key);
     }
     if (kerr < 0)
         e->error = 1;

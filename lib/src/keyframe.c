@@ -6,6 +6,13 @@
  *
  * A key is raw float32 (the paper profile's lossless p(0)) or quantised on
  * a uniform grid and predicted from already-decoded neighbouring vertices.
+ * From format version 3 the grid values are coded as one level-0 node of
+ * the coefficient coder (coefcode.c): its parallelograms predict a smooth
+ * surface much better than the neighbour mean of version 1 and 2 keys (the
+ * mean of a vertex's earlier neighbours lies behind it), and its contexts
+ * adapt to where the surface is rough: at grid steps of 1e-3 and 1.5e-4 of
+ * the diagonal, 32-39% fewer key bytes on the cloth's first frame, 10-16%
+ * on cow's, 16-24% on horse-gallop's (doc/codec.md).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -14,7 +21,7 @@
 #include "codec.h"
 #include "rangecoder.h"
 
-enum { KEY_RAW = 0, KEY_GRID = 1 };
+enum { KEY_RAW = 0, KEY_GRID = 1, KEY_NODE = 2 };
 
 /* Grid coordinates stay well inside int32 after prediction differences. */
 #define KEY_MAX_Q (1 << 29)
@@ -35,8 +42,56 @@ static float grid_value(float origin, float step, int64_t q)
     return (float)((double)origin + (double)q * (double)step);
 }
 
-int mw_key_write(mw_bytes *w, const mw_topology *t, const float *pos, double step,
-                 float *decoded)
+/* The grid values q as one node of the coefficient coder, into w. */
+static int write_node(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const int64_t *q)
+{
+    size_t n = (size_t)t->nv * 3;
+    int32_t *v = malloc(n * sizeof(*v));
+    if (!v)
+        return MW_ENOMEM;
+    for (size_t i = 0; i < n; i++)
+        v[i] = (int32_t)q[i];
+    static const uint8_t level0 = 0;
+    mw_coefblock blk = {.q = v, .level = &level0, .count = 1, .r0 = 0, .nvr = t->nv,
+                        .stride = n, .version = MW_FORMAT_VERSION};
+    mw_bytes body;
+    mw_bytes_init(&body);
+    int err = mw_coef_write(&body, MW_PROFILE_DEFAULT, t, tab, &blk);
+    free(v);
+    if (err == MW_OK) {
+        mw_bytes_varint(w, body.size);
+        mw_bytes_put(w, body.buf, body.size);
+        err = w->error ? MW_ENOMEM : MW_OK;
+    }
+    mw_bytes_free(&body);
+    return err;
+}
+
+/* The grid values q with the neighbour-mean predictor of version 1 keys. */
+static int write_grid(mw_bytes *w, const mw_topology *t, const int64_t *q)
+{
+    mw_uintmodel *m = malloc(2 * sizeof(*m));
+    if (!m)
+        return MW_ENOMEM;
+    mw_rc_enc rc;
+    mw_rc_enc_init(&rc);
+    mw_uintmodel_init(&m[0]);
+    mw_uintmodel_init(&m[1]);
+    for (uint32_t r = 0; r < t->nv; r++) {
+        int has_nbr = t->nbr_start[r + 1] > t->nbr_start[r];
+        for (int a = 0; a < 3; a++)
+            mw_rc_encode_uint(&rc, &m[has_nbr], mw_zigzag(q[3 * (size_t)r + a] - key_pred(t, q, r, a)));
+    }
+    free(m);
+    int err = mw_rc_enc_finish(&rc) < 0 ? MW_ENOMEM : MW_OK;
+    mw_bytes_varint(w, rc.size);
+    mw_bytes_put(w, rc.buf, rc.size);
+    mw_rc_enc_free(&rc);
+    return err == MW_OK && w->error ? MW_ENOMEM : err;
+}
+
+int mw_key_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const float *pos,
+                 double step, float *decoded)
 {
     size_t n = (size_t)t->nv * 3;
     if (step <= 0.0) {
@@ -51,48 +106,79 @@ int mw_key_write(mw_bytes *w, const mw_topology *t, const float *pos, double ste
         if (pos[i] < origin[i % 3])
             origin[i % 3] = pos[i];
     int64_t *q = malloc(n * sizeof(*q));
-    mw_uintmodel *m = malloc(2 * sizeof(*m));
-    if (!q || !m) {
-        free(q);
-        free(m);
+    if (!q)
         return MW_ENOMEM;
-    }
-    int err = MW_OK;
+    int err = MW_OK, fits = 1;
     for (size_t i = 0; i < n && err == MW_OK; i++) {
         double g = floor(((double)pos[i] - origin[i % 3]) / fstep + 0.5);
         if (!(g >= 0 && g < KEY_MAX_Q))
             err = MW_EINVAL;
         q[i] = (int64_t)g;
+        fits &= q[i] <= MW_COEF_MAX;
         decoded[i] = grid_value(origin[i % 3], fstep, q[i]);
     }
     if (err == MW_OK) {
-        mw_rc_enc rc;
-        mw_rc_enc_init(&rc);
-        mw_uintmodel_init(&m[0]);
-        mw_uintmodel_init(&m[1]);
-        for (uint32_t r = 0; r < t->nv; r++) {
-            int has_nbr = t->nbr_start[r + 1] > t->nbr_start[r];
-            for (int a = 0; a < 3; a++)
-                mw_rc_encode_uint(&rc, &m[has_nbr], mw_zigzag(q[3 * (size_t)r + a] - key_pred(t, q, r, a)));
-        }
-        if (mw_rc_enc_finish(&rc) < 0)
-            err = MW_ENOMEM;
-        mw_bytes_u8(w, KEY_GRID);
+        /* Values beyond the coefficient coder's range (a grid of over 2^28
+         * steps) keep the version 1 coding. */
+        int node = fits && tab;
+        mw_bytes_u8(w, node ? KEY_NODE : KEY_GRID);
         mw_bytes_f32le(w, fstep);
         for (int a = 0; a < 3; a++)
             mw_bytes_f32le(w, origin[a]);
-        mw_bytes_varint(w, rc.size);
-        mw_bytes_put(w, rc.buf, rc.size);
-        mw_rc_enc_free(&rc);
-        if (w->error)
-            err = MW_ENOMEM;
+        err = node ? write_node(w, t, tab, q) : write_grid(w, t, q);
     }
     free(q);
+    return err;
+}
+
+/* Receives the key's one node from the coefficient coder. */
+typedef struct node_sink {
+    int64_t *q;
+    size_t n;
+} node_sink;
+
+static int take_node(void *opaque, uint32_t k, const int32_t *v)
+{
+    node_sink *s = opaque;
+    (void)k;
+    for (size_t i = 0; i < s->n; i++) {
+        int64_t g = v ? v[i] : 0;
+        if (g < 0 || g >= KEY_MAX_Q)
+            return MW_ECORRUPT;
+        s->q[i] = g;
+    }
+    return MW_OK;
+}
+
+/* The grid values of a version 1 key into q. */
+static int read_grid(const uint8_t *data, size_t size, const mw_topology *t, int64_t *q)
+{
+    mw_uintmodel *m = malloc(2 * sizeof(*m));
+    if (!m)
+        return MW_ENOMEM;
+    int err = MW_OK;
+    mw_rc_dec rc;
+    mw_rc_dec_init(&rc, data, size);
+    mw_uintmodel_init(&m[0]);
+    mw_uintmodel_init(&m[1]);
+    for (uint32_t v = 0; v < t->nv && err == MW_OK; v++) {
+        int has_nbr = t->nbr_start[v + 1] > t->nbr_start[v];
+        for (int a = 0; a < 3; a++) {
+            int64_t g = key_pred(t, q, v, a) + mw_unzigzag(mw_rc_decode_uint(&rc, &m[has_nbr]));
+            if (g < 0 || g >= KEY_MAX_Q) {
+                err = MW_ECORRUPT;
+                break;
+            }
+            q[3 * (size_t)v + a] = g;
+        }
+    }
+    if (err == MW_OK && rc.error)
+        err = MW_ECORRUPT;
     free(m);
     return err;
 }
 
-int mw_key_read(mw_reader *r, const mw_topology *t, float *pos)
+int mw_key_read(mw_reader *r, const mw_topology *t, mw_coeftables *tab, int version, float *pos)
 {
     size_t n = (size_t)t->nv * 3;
     int mode = mw_read_u8(r);
@@ -108,7 +194,7 @@ int mw_key_read(mw_reader *r, const mw_topology *t, float *pos)
         }
         return MW_OK;
     }
-    if (mode != KEY_GRID)
+    if (mode != KEY_GRID && !(mode == KEY_NODE && version >= 3))
         return MW_ECORRUPT;
     float step = mw_read_f32le(r), origin[3];
     for (int a = 0; a < 3; a++)
@@ -119,32 +205,22 @@ int mw_key_read(mw_reader *r, const mw_topology *t, float *pos)
         return MW_ECORRUPT;
     const uint8_t *data = mw_read_bytes(r, (size_t)size);
     int64_t *q = malloc(n * sizeof(*q));
-    mw_uintmodel *m = malloc(2 * sizeof(*m));
-    int err = MW_OK;
-    if (!q || !m) {
-        err = MW_ENOMEM;
-        goto out;
+    if (!q)
+        return MW_ENOMEM;
+    int err;
+    if (mode == KEY_NODE) {
+        static const uint8_t level0 = 0;
+        mw_coefblock blk = {.level = &level0, .count = 1, .r0 = 0, .nvr = t->nv,
+                            .stride = n, .version = version};
+        node_sink sink = {q, n};
+        err = mw_coef_read(data, (size_t)size, MW_PROFILE_DEFAULT, t, tab, &blk, take_node, &sink);
+    } else {
+        err = read_grid(data, (size_t)size, t, q);
     }
-    mw_rc_dec rc;
-    mw_rc_dec_init(&rc, data, (size_t)size);
-    mw_uintmodel_init(&m[0]);
-    mw_uintmodel_init(&m[1]);
-    for (uint32_t v = 0; v < t->nv && err == MW_OK; v++) {
-        int has_nbr = t->nbr_start[v + 1] > t->nbr_start[v];
-        for (int a = 0; a < 3; a++) {
-            int64_t g = key_pred(t, q, v, a) + mw_unzigzag(mw_rc_decode_uint(&rc, &m[has_nbr]));
-            if (g < 0 || g >= KEY_MAX_Q) {
-                err = MW_ECORRUPT;
-                break;
-            }
-            q[3 * (size_t)v + a] = g;
-            pos[3 * (size_t)v + a] = grid_value(origin[a], step, g);
-        }
-    }
-    if (err == MW_OK && (rc.error || r->error))
+    if (err == MW_OK && r->error)
         err = MW_ECORRUPT;
-out:
+    for (size_t i = 0; i < n && err == MW_OK; i++)
+        pos[i] = grid_value(origin[i % 3], step, q[i]);
     free(q);
-    free(m);
     return err;
 }
