@@ -1064,15 +1064,16 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
    * Wavelet levels of each segment's transform. A node's support spans
    * about 2^(levels + 2) frames, and a frame is complete once every node
    * reaching it has arrived, so fewer levels let a receiver play sooner
-   * after the bytes arrive. 0 takes the profile's: 3 for the default
-   * profile (close to the smallest depth on each of our test inputs, and
-   * the fastest to decode of those that play early, doc/results.md), all
-   * 16 for the paper profile, as published.
+   * after the bytes arrive. 0 takes the profile's: the default profile
+   * measures each segment and picks 1 to 3, whichever codes it smallest
+   * (deep for motion smooth over long spans, shallow for captured motion;
+   * 3 with a bpfv target), the paper profile all 16, as published.
    */
   g_object_class_install_property (gobject_class, PROP_LEVELS,
       g_param_spec_uint ("levels", "Levels",
-          "Wavelet levels per segment (0 = the profile's: default 3, paper "
-          "16, all); fewer make frames complete sooner", 0, MW_MAX_LEVELS, 0,
+          "Wavelet levels per segment (0 = the profile's: default chosen "
+          "per segment, 1 to 3; paper 16, all); fewer make frames complete "
+          "sooner", 0, MW_MAX_LEVELS, 0,
           flags));
   /**
    * GstMeshwaveEnc:uniform-steps:

@@ -331,7 +331,7 @@ static void test_levels(void)
            early[3]);
     mw_encoder_settings s;
     mw_encoder_default_settings(&s);
-    CHECK(s.levels == MW_LEVELS_DEFAULT);
+    CHECK(s.levels == 0); /* chosen per segment: test_levels_choice */
     mw_encoder_paper_settings(&s);
     CHECK(s.levels == MW_MAX_LEVELS);
     s.levels = MW_MAX_LEVELS + 1;
@@ -500,6 +500,127 @@ out:
     mw_topology_free(&t);
 }
 
+/* The levels every NODES and KEY packet of pk names (format version 3),
+ * or -1 if they differ within a segment or a head does not parse. */
+static int stream_levels(const pktlist *pk, int *per_segment, int nseg)
+{
+    for (int i = 0; i < nseg; i++)
+        per_segment[i] = 0;
+    for (size_t i = 0; i < pk->n; i++) {
+        if (pk->meta[i].type != MW_PACKET_NODES && pk->meta[i].type != MW_PACKET_KEY)
+            continue;
+        mw_packet_head h;
+        if (mw_packet_head_read(pk->data[i], pk->size[i], MW_FORMAT_VERSION, &h) < 0 ||
+            (int)h.segment >= nseg)
+            return -1;
+        if (per_segment[h.segment] && per_segment[h.segment] != h.levels)
+            return -1;
+        per_segment[h.segment] = h.levels;
+    }
+    return per_segment[0];
+}
+
+/* Levels chosen per segment: near the smallest of the fixed choices, deep
+ * on the cloth (smooth over long spans) and shallow on cow (captured
+ * motion, its detail short-lived; when ../shared/data is there), the same
+ * in every packet of a segment; a packet naming more levels than the
+ * header, or other levels than its segment's, is corrupt. */
+static void test_levels_choice(void)
+{
+    const char *dir = check_data_dir();
+    char pc2[1024], obj[1024];
+    snprintf(pc2, sizeof(pc2), "%s/cow.pc2", dir ? dir : ".");
+    snprintf(obj, sizeof(obj), "%s/cow.obj", dir ? dir : ".");
+    mw_anim cow;
+    mw_io_error ioe;
+    int have_cow = dir && mw_anim_read(&cow, pc2, obj, NULL, &ioe) == MW_OK;
+    if (!have_cow)
+        printf("levels chosen: skipping cow: %s\n", dir ? ioe.message : "MESHWAVE_DATA not set");
+    const mw_anim *inputs[2] = {&cloth, &cow};
+    const char *names[2] = {"cloth", "cow"};
+    int chosen[2] = {0, 0};
+    for (int i = 0; i < 1 + have_cow; i++) {
+        const mw_anim *a = inputs[i];
+        size_t n = (size_t)a->num_vertices * 3 * a->num_frames;
+        float *out = malloc(n * sizeof(float));
+        mw_encoder_settings s;
+        mw_encoder_default_settings(&s);
+        s.rmse = 3e-4;
+        size_t best = SIZE_MAX;
+        char what[64];
+        for (uint32_t l = 1; l <= MW_LEVELS_DEFAULT; l++) {
+            pktlist pk = {0};
+            s.levels = l;
+            snprintf(what, sizeof(what), "%s, %u levels", names[i], l);
+            roundtrip(a, &s, &pk, out, what);
+            size_t b = pktlist_bytes(&pk, 1);
+            best = b < best ? b : best;
+            int seg[1];
+            CHECKF(stream_levels(&pk, seg, 1) == (int)l, "%s", what);
+            pktlist_free(&pk);
+        }
+        pktlist pk = {0};
+        s.levels = 0;
+        snprintf(what, sizeof(what), "%s, levels chosen", names[i]);
+        mw_metrics m = roundtrip(a, &s, &pk, out, what);
+        size_t b = pktlist_bytes(&pk, 1);
+        CHECKF(m.rmse_diag <= 3e-4, "%s: rmse/diag %g", what, m.rmse_diag);
+        CHECKF(b <= best * 1.03, "%s: %zu bytes, the best fixed choice %zu", what, b, best);
+        int seg[1];
+        chosen[i] = stream_levels(&pk, seg, 1);
+        pktlist_free(&pk);
+        free(out);
+    }
+    printf("levels chosen: cloth %d, cow %d\n", chosen[0], chosen[1]);
+    CHECK(chosen[0] == 3);
+    CHECK(!have_cow || (chosen[1] >= 1 && chosen[1] < chosen[0]));
+    if (have_cow)
+        mw_anim_free(&cow);
+
+    /* Segments choose alone, and every packet of one names the same. */
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.rmse = 3e-4;
+    s.segment_frames = 100;
+    pktlist pk = {0};
+    CHECK(encode_anim(&s, &cloth, &pk) == 0);
+    int seg[4];
+    CHECK(stream_levels(&pk, seg, 4) > 0);
+    for (int i = 0; i < 4; i++)
+        CHECK(seg[i] >= 1 && seg[i] <= MW_LEVELS_DEFAULT);
+
+    /* Corrupt levels: above the header's, or unlike the segment's. */
+    size_t nodes = 0;
+    while (nodes < pk.n && pk.meta[nodes].type != MW_PACKET_NODES)
+        nodes++;
+    size_t second = nodes + 1;
+    while (second < pk.n && (pk.meta[second].type != MW_PACKET_NODES || pk.meta[second].segment != 0))
+        second++;
+    CHECK(second < pk.n);
+    if (second < pk.n) {
+        for (int variant = 0; variant < 2; variant++) {
+            mw_decoder_settings ds;
+            mw_decoder_default_settings(&ds);
+            mw_decoder *dec = NULL;
+            CHECK(mw_decoder_open(&dec, &ds) == MW_OK);
+            CHECK(mw_decoder_send_packet(dec, pk.data[0], pk.size[0]) == MW_OK);
+            CHECK(mw_decoder_send_packet(dec, pk.data[nodes], pk.size[nodes]) == MW_OK);
+            mw_packet_head h;
+            CHECK(mw_packet_head_read(pk.data[second], pk.size[second], MW_FORMAT_VERSION, &h) == 0);
+            uint8_t *copy = malloc(pk.size[second]);
+            memcpy(copy, pk.data[second], pk.size[second]);
+            size_t at = (size_t)(h.body - pk.data[second]) - 1; /* D_k ends the head */
+            CHECK(copy[at] == h.levels);
+            copy[at] = variant ? MW_LEVELS_DEFAULT + 1 : (uint8_t)(h.levels % MW_LEVELS_DEFAULT + 1);
+            CHECKF(mw_decoder_send_packet(dec, copy, pk.size[second]) == MW_ECORRUPT,
+                   "levels %u in a segment of %u", copy[at], h.levels);
+            free(copy);
+            mw_decoder_close(&dec);
+        }
+    }
+    pktlist_free(&pk);
+}
+
 int main(void)
 {
     if (make_cloth(&cloth, 400, 0) < 0) {
@@ -513,6 +634,7 @@ int main(void)
     test_levels();
     test_steps();
     test_keys();
+    test_levels_choice();
     test_real_data();
     mw_anim_free(&cloth);
     return check_done();

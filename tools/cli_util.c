@@ -156,7 +156,7 @@ int cli_parse_u64(const char *cmd, const char *flag, const char *s, uint64_t min
 int cli_parse_u32(const char *cmd, const char *flag, const char *s, uint32_t min,
                   uint32_t max, uint32_t *out)
 {
-    uint64_t v;
+    uint64_t v = 0; /* set on CLI_OK; the initialiser quiets -Wmaybe-uninitialized */
     int r = cli_parse_u64(cmd, flag, s, min, max, &v);
     if (r == CLI_OK)
         *out = (uint32_t)v;

@@ -260,6 +260,8 @@ typedef struct mw_packet_head {
     uint32_t vtx_first, vtx_count;
     float step;
     uint8_t flags;                  /* version 2: MW_NODES_* */
+    uint8_t levels;                 /* version 3, KEY and NODES: the segment's wavelet
+                                       levels, 1 .. the header's; 0 before (the header's) */
     const uint8_t *body; size_t body_size; /* KEY: the key; NODES: the coefficients */
 } mw_packet_head;
 

@@ -47,6 +47,7 @@ typedef struct dseg {
     uint32_t index;
     uint64_t start;
     uint32_t n;
+    uint32_t levels;      /* of its transform */
     const mw_layout *L;
     float *key;           /* traversal order; NULL until known */
     float ***coef;        /* per node: its blocks of dequantised values (NULL
@@ -61,7 +62,7 @@ typedef struct dseg {
 } dseg;
 
 typedef struct layout_cache {
-    uint32_t n;
+    uint32_t n, levels;
     mw_layout L;
 } layout_cache;
 
@@ -435,10 +436,10 @@ int mw_decoder_get_info(mw_decoder *d, mw_stream_info *info)
 
 /* ---- segments ---- */
 
-static const mw_layout *get_layout(mw_decoder *d, uint32_t n)
+static const mw_layout *get_layout(mw_decoder *d, uint32_t n, uint32_t levels)
 {
     for (unsigned i = 0; i < MAX_LAYOUTS; i++)
-        if (d->layouts[i].n == n)
+        if (d->layouts[i].n == n && d->layouts[i].levels == levels)
             return &d->layouts[i].L;
     layout_cache *c = &d->layouts[d->layout_next];
     /* Evict only a layout no live segment uses. */
@@ -456,9 +457,10 @@ static const mw_layout *get_layout(mw_decoder *d, uint32_t n)
             return NULL;
     mw_layout_free(&c->L);
     c->n = 0;
-    if (mw_layout_build(&c->L, n, d->h.order, d->h.prefilter, d->h.levels) < 0)
+    if (mw_layout_build(&c->L, n, d->h.order, d->h.prefilter, levels) < 0)
         return NULL;
     c->n = n;
+    c->levels = levels;
     d->layout_next = (d->layout_next + 1) % MAX_LAYOUTS;
     return &c->L;
 }
@@ -486,11 +488,15 @@ static int get_segment(mw_decoder *d, const mw_packet_head *p, dseg **out)
     uint64_t total = known_total(d);
     if (total && end > total)
         return MW_ECORRUPT;
+    /* Version 3 packets carry their segment's levels, at most the header's. */
+    uint32_t levels = p->levels ? p->levels : d->h.levels;
+    if (levels > d->h.levels)
+        return MW_ECORRUPT;
     size_t pos = 0;
     for (; pos < d->nsegs; pos++) {
         dseg *g = d->segs[pos];
         if (g->index == p->segment) {
-            if (g->start != p->seg_start || g->n != p->seg_frames)
+            if (g->start != p->seg_start || g->n != p->seg_frames || g->levels != levels)
                 return MW_ECORRUPT;
             *out = g;
             return MW_OK;
@@ -505,7 +511,7 @@ static int get_segment(mw_decoder *d, const mw_packet_head *p, dseg **out)
         return MW_EAGAIN;
     if (d->nsegs >= MAX_SEGMENTS)
         return MW_ELIMIT;
-    const mw_layout *L = get_layout(d, p->seg_frames);
+    const mw_layout *L = get_layout(d, p->seg_frames, levels);
     if (!L)
         return MW_ENOMEM;
     dseg *g = calloc(1, sizeof(*g));
@@ -514,6 +520,7 @@ static int get_segment(mw_decoder *d, const mw_packet_head *p, dseg **out)
     g->index = p->segment;
     g->start = p->seg_start;
     g->n = p->seg_frames;
+    g->levels = levels;
     g->L = L;
     g->coef = calloc(L->count, sizeof(*g->coef));
     g->vmask = calloc(L->count, sizeof(*g->vmask));

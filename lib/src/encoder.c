@@ -60,6 +60,8 @@ struct mw_encoder {
     mw_coeftables *ctab;   /* the coefficient coder's prediction tables */
     size_t nch;            /* 3 * V */
     uint32_t seg_len;      /* frames per segment */
+    int choose_levels;     /* pick each segment's levels (choose_levels) */
+    uint32_t seg_levels;   /* the current segment's */
 
     float *buf;            /* frames, then coefficient rows, of the current segment,
                               then the rows quantised in place (int32_t) */
@@ -74,7 +76,8 @@ struct mw_encoder {
     float bmin[3], bmax[3];
 
     mw_coefquant *cq;      /* the predictive quantiser (default profile) */
-    mw_layout layout;      /* cached for the last segment length */
+    mw_layout layout;      /* cached for the last segment length and levels */
+    uint32_t layout_levels;
     uint8_t *level;        /* per node of the layout, its level */
     uint8_t *nonzero;      /* per node, whether its quantised row is nonzero */
     uint8_t *step_class;   /* per node, its step's multiplier class (allocate_steps) */
@@ -98,7 +101,7 @@ void mw_encoder_default_settings(mw_encoder_settings *s)
     s->fps_den = 1;
     s->rmse = 1e-4;
     s->tolerance = -1.0;
-    s->levels = MW_LEVELS_DEFAULT;
+    s->levels = 0; /* chosen per segment, up to MW_LEVELS_DEFAULT */
 }
 
 void mw_encoder_paper_settings(mw_encoder_settings *s)
@@ -165,8 +168,13 @@ int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s, uint32_t num
     if (!e)
         return MW_ENOMEM;
     e->s = *s;
-    if (!e->s.levels)
+    if (!e->s.levels) {
+        /* The default profile measures what suits each segment when it
+         * has an error to aim at (a bit rate leaves nothing to compare). */
+        e->choose_levels = e->s.profile == MW_PROFILE_DEFAULT && e->s.bpfv == 0;
         e->s.levels = e->s.profile == MW_PROFILE_PAPER ? MW_MAX_LEVELS : MW_LEVELS_DEFAULT;
+    }
+    e->seg_levels = e->s.levels;
     int err = mw_topology_build(&e->topo, num_vertices, triangles, num_triangles);
     if (err < 0) {
         free(e);
@@ -511,6 +519,7 @@ static void emit_key(mw_encoder *e, const float *frame0, double step)
     h.segment = e->seg_index;
     h.seg_start = e->seg_start;
     h.seg_frames = e->nbuf;
+    h.levels = (uint8_t)e->seg_levels;
     mw_packet_head_write(&b, &h);
     int err = mw_key_write(&b, &e->topo, e->ctab, frame0, key_step(e, step), e->key);
     if (err == MW_EINVAL) { /* grid too fine for this range: send it exactly */
@@ -602,6 +611,7 @@ static int code_packet(mw_encoder *e, mw_bytes *b, uint32_t i0, uint32_t i1, uin
     h.vtx_count = nvr;
     h.step = (float)packet_step(e, base, i0);
     h.flags = chained ? MW_NODES_CHAINED : 0;
+    h.levels = (uint8_t)e->seg_levels;
     b->size = 0;
     mw_packet_head_write(b, &h);
     return mw_coef_write(b, e->s.profile, &e->topo, e->ctab, &blk);
@@ -741,18 +751,19 @@ static int transform_segment(mw_encoder *e)
     return MW_OK;
 }
 
-static int prepare_layout(mw_encoder *e, uint32_t n)
+static int prepare_layout(mw_encoder *e, uint32_t n, uint32_t levels)
 {
-    if (e->layout.n == n && e->layout.nodes)
+    if (e->layout.n == n && e->layout_levels == levels && e->layout.nodes)
         return MW_OK;
     mw_layout_free(&e->layout);
     free(e->level);
     free(e->nonzero);
     free(e->step_class);
     e->level = e->nonzero = e->step_class = NULL;
-    int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter, e->s.levels);
+    int err = mw_layout_build(&e->layout, n, e->s.order, e->s.prefilter, levels);
     if (err < 0)
         return err;
+    e->layout_levels = levels;
     uint32_t cnt = e->layout.count ? e->layout.count : 1;
     e->level = malloc(cnt);
     e->nonzero = malloc(cnt);
@@ -1187,11 +1198,137 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
         predictive_quantiser(e, base, want);
 }
 
+/*
+ * Levels per segment. Deep transforms suit motion that is smooth over long
+ * spans (a travelling wave: 3 levels take 0.28 bpfv where 2 take 0.50 at
+ * the same error); captured motion, whose detail is short-lived, codes
+ * smaller with 1 or 2 (cow 10% smaller with 1 than with 3), and every node
+ * spanning fewer frames lets frames complete sooner. No rule read off the
+ * signal predicted it well enough, so the encoder measures: a miniature of
+ * the segment (every vertex of a small mesh, else ALLOC_PATCHES runs of the
+ * traversal, the triangles among them) is encoded at each candidate with
+ * the same settings (but the time order) and absolute error, and the
+ * smallest wins; within LEVELS_TIE of it, the fewest levels.
+ */
+#define LEVELS_TIE 0.005
+
+/* Bytes of the miniature (vertices at traversal positions pos, m of them,
+ * triangles tris) coded with levels; -1 on failure. */
+static int64_t miniature_bytes(mw_encoder *e, uint32_t n, const uint32_t *pos, uint32_t m,
+                               const uint32_t *tris, uint32_t nt, double rmse,
+                               uint32_t levels, float *frame)
+{
+    mw_encoder_settings ms = e->s;
+    ms.levels = levels;
+    ms.order = MW_ORDER_TIME; /* every order then picks alike, and so quantises alike */
+    ms.segment_frames = 0;
+    ms.total_frames = n;
+    ms.rmse = rmse;
+    mw_encoder *me = NULL;
+    if (mw_encoder_open(&me, &ms, m, tris, nt) < 0)
+        return -1;
+    int64_t bytes = 0;
+    int err = MW_OK;
+    for (uint32_t f = 0; f < n && err == MW_OK; f++) {
+        const float *row = e->buf + (size_t)f * e->nch;
+        for (uint32_t j = 0; j < m; j++)
+            memcpy(frame + 3 * (size_t)j, row + 3 * (size_t)pos[j], 3 * sizeof(float));
+        err = mw_encoder_send_frame(me, frame);
+    }
+    if (err == MW_OK)
+        err = mw_encoder_finish(me);
+    mw_packet pk;
+    while (err == MW_OK && (err = mw_encoder_get_packet(me, &pk)) == MW_OK)
+        bytes += (int64_t)pk.size;
+    mw_encoder_close(&me);
+    return err == MW_EEOF ? bytes : -1;
+}
+
+/* Picks the levels of the segment's n buffered frames into *levels (the
+ * setting's, unless choose_levels). */
+static int choose_levels(mw_encoder *e, uint32_t n, uint32_t *levels)
+{
+    *levels = e->s.levels;
+    if (!e->choose_levels || n < 8 || e->s.levels < 2)
+        return MW_OK;
+    const uint32_t nv = e->topo.nv;
+    uint32_t patches = nv <= ALLOC_VERTICES ? 1 : ALLOC_PATCHES;
+    uint32_t run = nv <= ALLOC_VERTICES ? nv : ALLOC_VERTICES / ALLOC_PATCHES;
+    uint32_t *sub = malloc((size_t)nv * sizeof(*sub));      /* position -> index, or none */
+    uint32_t *pos = malloc((size_t)run * patches * sizeof(*pos));
+    uint32_t *tris = malloc(((size_t)e->topo.nt * 3 + 1) * sizeof(*tris));
+    float *frame = malloc((size_t)run * patches * 3 * sizeof(*frame));
+    int err = MW_OK;
+    if (!sub || !pos || !tris || !frame) {
+        err = MW_ENOMEM;
+        goto done;
+    }
+    uint32_t m = 0, nt = 0;
+    for (uint32_t p = 0; p < nv; p++)
+        sub[p] = UINT32_MAX;
+    for (uint32_t j = 0; j < patches; j++) {
+        uint32_t r0 = (uint32_t)((uint64_t)(nv - run) * j / (patches > 1 ? patches - 1 : 1));
+        for (uint32_t k = 0; k < run; k++)
+            if (sub[r0 + k] == UINT32_MAX) {
+                sub[r0 + k] = m;
+                pos[m++] = r0 + k;
+            }
+    }
+    for (uint32_t t = 0; t < e->topo.nt; t++) {
+        uint32_t a = sub[e->topo.rank[e->topo.tris[3 * (size_t)t]]];
+        uint32_t b = sub[e->topo.rank[e->topo.tris[3 * (size_t)t + 1]]];
+        uint32_t c = sub[e->topo.rank[e->topo.tris[3 * (size_t)t + 2]]];
+        if (a != UINT32_MAX && b != UINT32_MAX && c != UINT32_MAX) {
+            tris[3 * (size_t)nt] = a;
+            tris[3 * (size_t)nt + 1] = b;
+            tris[3 * (size_t)nt + 2] = c;
+            nt++;
+        }
+    }
+    /* The same absolute error: the target is relative to the diagonal,
+     * and the miniature's box is its own. */
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t f = 0; f < n; f++)
+        for (uint32_t j = 0; j < m; j++)
+            for (int a = 0; a < 3; a++) {
+                float v = e->buf[(size_t)f * e->nch + 3 * (size_t)pos[j] + a];
+                lo[a] = v < lo[a] ? v : lo[a];
+                hi[a] = v > hi[a] ? v : hi[a];
+            }
+    double d2 = 0;
+    for (int a = 0; a < 3; a++)
+        d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
+    if (!(d2 > 0))
+        goto done; /* nothing moves or has extent: nothing to compare */
+    double rmse = e->s.rmse * bbox_diag(e) / sqrt(d2);
+    if (!(rmse < 0.5))
+        goto done;
+    int64_t bytes[MW_MAX_LEVELS + 1], best = -1;
+    for (uint32_t l = 1; l <= e->s.levels; l++) {
+        bytes[l] = miniature_bytes(e, n, pos, m, tris, nt, rmse, l, frame);
+        if (bytes[l] < 0)
+            goto done; /* keep the setting's */
+        if (best < 0 || bytes[l] < best)
+            best = bytes[l];
+    }
+    for (uint32_t l = 1; l <= e->s.levels; l++)
+        if ((double)bytes[l] <= (double)best * (1 + LEVELS_TIE)) {
+            *levels = l;
+            break;
+        }
+done:
+    free(sub);
+    free(pos);
+    free(tris);
+    free(frame);
+    return err;
+}
+
 static int encode_segment(mw_encoder *e)
 {
     uint32_t n = e->nbuf;
-    int err = prepare_layout(e, n);
-    if (err < 0)
+    int err = choose_levels(e, n, &e->seg_levels);
+    if (err < 0 || (err = prepare_layout(e, n, e->seg_levels)) < 0)
         return err;
     memset(e->step_class, STEP_UNIT, e->layout.count);
     if (e->layout.count > e->buf_rows) {
@@ -1290,7 +1427,7 @@ int mw_encoder_send_frame(mw_encoder *e, const float *xyz)
         if (e->s.total_frames == 0 && e->s.segment_frames == 0) {
             rows = e->buf_rows ? e->buf_rows * 2 : 256;
         } else {
-            int err = prepare_layout(e, e->seg_len);
+            int err = prepare_layout(e, e->seg_len, e->s.levels);
             if (err < 0)
                 return err;
             if (e->layout.count > rows)

@@ -93,6 +93,7 @@ void mw_packet_head_write(mw_bytes *w, const mw_packet_head *p)
         mw_bytes_f32le(w, p->step);
         mw_bytes_u8(w, p->flags); /* written as version 2 */
     }
+    mw_bytes_u8(w, p->levels); /* written as version 3 */
 }
 
 int mw_packet_head_read(const uint8_t *data, size_t size, int version, mw_packet_head *p)
@@ -131,6 +132,12 @@ int mw_packet_head_read(const uint8_t *data, size_t size, int version, mw_packet
                 return MW_ECORRUPT;
             p->flags = (uint8_t)flags;
         }
+    }
+    if (version >= 3) {
+        unsigned levels = mw_read_u8(&r);
+        if (r.error || levels < 1 || levels > MW_MAX_LEVELS)
+            return MW_ECORRUPT;
+        p->levels = (uint8_t)levels;
     }
     p->body = r.p;
     p->body_size = mw_reader_left(&r);

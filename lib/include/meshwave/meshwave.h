@@ -90,8 +90,9 @@ typedef struct mw_encoder_settings {
                                  error (about 5% smaller at the same error, about half the
                                  encoding speed) */
     uint32_t levels;          /* wavelet levels of a segment's transform, 1..MW_MAX_LEVELS;
-                                 0 = the profile's (default profile MW_LEVELS_DEFAULT,
-                                 paper MW_MAX_LEVELS). Fewer levels keep every node's
+                                 0 (default) = the profile's: the default profile measures
+                                 each segment and picks 1..MW_LEVELS_DEFAULT (with a bpfv
+                                 target: MW_LEVELS_DEFAULT), paper MW_MAX_LEVELS. Fewer levels keep every node's
                                  support short (about 2^(levels+2) frames), so frames
                                  complete soon after their bytes arrive; more reach
                                  further in time (see doc/codec.md) */
