@@ -1207,8 +1207,9 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
  * signal predicted it well enough, so the encoder measures: a miniature of
  * the segment (every vertex of a small mesh, else ALLOC_PATCHES runs of the
  * traversal, the triangles among them) is encoded at each candidate with
- * the same settings (but the time order) and absolute error, and the
- * smallest wins; within LEVELS_TIE of it, the fewest levels.
+ * the same settings (but the time order and the quickest quantiser) and
+ * absolute error, and the smallest wins; within LEVELS_TIE of it, the
+ * fewest levels.
  */
 #define LEVELS_TIE 0.005
 
@@ -1221,6 +1222,9 @@ static int64_t miniature_bytes(mw_encoder *e, uint32_t n, const uint32_t *pos, u
     mw_encoder_settings ms = e->s;
     ms.levels = levels;
     ms.order = MW_ORDER_TIME; /* every order then picks alike, and so quantises alike */
+    /* The quickest quantiser: the depths differ by more than it changes. */
+    ms.effort = 0;
+    ms.uniform_steps = 1;
     ms.segment_frames = 0;
     ms.total_frames = n;
     ms.rmse = rmse;
