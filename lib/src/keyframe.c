@@ -204,7 +204,7 @@ int mw_key_read(mw_reader *r, const mw_topology *t, mw_coeftables *tab, int vers
         !isfinite(origin[1]) || !isfinite(origin[2]) || size > mw_reader_left(r))
         return MW_ECORRUPT;
     const uint8_t *data = mw_read_bytes(r, (size_t)size);
-    int64_t *q = malloc(n * sizeof(*q));
+    int64_t *q = calloc(n ? n : 1, sizeof(*q)); /* zeros if the coder never hands a node over */
     if (!q)
         return MW_ENOMEM;
     int err;
