@@ -1026,7 +1026,9 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
    *
    * Frames per independent tree (a sync point for seeking and recovery);
    * 0 codes the whole animation as one tree, pushed at EOS. 1 is not
-   * valid.
+   * valid. With #GstMeshwaveEnc:levels 0 and the default profile the
+   * encoder may also cut a tree where the motion comes to rest, which
+   * codes it smaller (doc/codec.md): this is then the longest a tree is.
    */
   g_object_class_install_property (gobject_class, PROP_SEGMENT,
       g_param_spec_uint ("segment", "Segment",

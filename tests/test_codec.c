@@ -357,6 +357,7 @@ static void test_steps(void)
         mw_encoder_default_settings(&s);
         s.rmse = 5e-4;
         s.uniform_steps = (uint32_t)uniform;
+        s.levels = MW_LEVELS_DEFAULT; /* one segment: steps within it (test_cuts cuts) */
         pktlist pk = {0};
         mw_metrics m = roundtrip(&cloth, &s, &pk, out,
                                  uniform ? "cloth rmse 5e-4, uniform steps" : "cloth rmse 5e-4");
@@ -566,8 +567,14 @@ static void test_levels_choice(void)
         size_t b = pktlist_bytes(&pk, 1);
         CHECKF(m.rmse_diag <= 3e-4, "%s: rmse/diag %g", what, m.rmse_diag);
         CHECKF(b <= best * 1.03, "%s: %zu bytes, the best fixed choice %zu", what, b, best);
-        int seg[1];
-        chosen[i] = stream_levels(&pk, seg, 1);
+        /* The cloth is cut (test_cuts): its last segment, the calm rest,
+         * is the long one whose depth shows. */
+        int seg[4] = {0, 0, 0, 0};
+        CHECKF(stream_levels(&pk, seg, 4) > 0, "%s: levels differ within a segment", what);
+        for (int k = 0; k < 4; k++)
+            if (seg[k])
+                chosen[i] = seg[k];
+        printf("%s: levels of segments 0-3: %d %d %d %d\n", what, seg[0], seg[1], seg[2], seg[3]);
         pktlist_free(&pk);
         free(out);
     }
@@ -621,6 +628,95 @@ static void test_levels_choice(void)
     pktlist_free(&pk);
 }
 
+/* The first frame of segment k in pk, or -1. */
+static int64_t segment_start(const pktlist *pk, uint32_t k)
+{
+    for (size_t i = 0; i < pk->n; i++)
+        if ((pk->meta[i].type == MW_PACKET_NODES || pk->meta[i].type == MW_PACKET_KEY) &&
+            pk->meta[i].segment == k) {
+            mw_packet_head h;
+            if (mw_packet_head_read(pk->data[i], pk->size[i], MW_FORMAT_VERSION, &h) < 0)
+                return -1;
+            return (int64_t)h.seg_start;
+        }
+    return -1;
+}
+
+/* Segments of the encoder's choosing: the cloth, which settles, is cut
+ * after its busy start into a smaller stream at the same overall error
+ * whose first frames need fewer bytes; cow, whose motion goes on, is not
+ * cut; a segment that does not start where the one before ends is
+ * corrupt. */
+static void test_cuts(void)
+{
+    size_t n = (size_t)cloth.num_vertices * 3 * cloth.num_frames;
+    float *out = malloc(n * sizeof(float));
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.rmse = 5.5e-4;
+    pktlist cut = {0}, one = {0};
+    mw_metrics m = roundtrip(&cloth, &s, &cut, out, "cloth rmse 5.5e-4, cut");
+    CHECKF(m.rmse_diag <= 5.5e-4, "rmse/diag %g", m.rmse_diag);
+    int64_t c = segment_start(&cut, 1);
+    printf("the cloth is cut at frame %lld\n", (long long)c);
+    CHECKF(c >= 16 && c <= 200 && segment_start(&cut, 2) < 0, "cut at %lld", (long long)c);
+    s.levels = MW_LEVELS_DEFAULT; /* a number of levels: no choice, no cut */
+    roundtrip(&cloth, &s, &one, out, "cloth rmse 5.5e-4, 3 levels");
+    CHECK(segment_start(&one, 1) < 0);
+    size_t bc = pktlist_bytes(&cut, 1), bo = pktlist_bytes(&one, 1);
+    CHECKF(bc < bo * 0.95, "cut %zu bytes, whole %zu", bc, bo);
+    /* Bytes until frame 11 is complete (where the whole stream's rate binds). */
+    size_t early_cut = 0, early_one = 0;
+    for (size_t i = 0; i < cut.n && cut.meta[i].frames_complete <= 11; i++)
+        early_cut += cut.size[i];
+    for (size_t i = 0; i < one.n && one.meta[i].frames_complete <= 11; i++)
+        early_one += one.size[i];
+    CHECKF(early_cut < early_one, "frame 11 after %zu bytes cut, %zu whole", early_cut, early_one);
+
+    /* Segment 1 starting anywhere but where segment 0 ends is corrupt. */
+    size_t key = 0;
+    while (key < cut.n && cut.meta[key].type != MW_PACKET_KEY)
+        key++;
+    CHECK(key < cut.n);
+    for (int variant = 0; variant < 3 && key < cut.n; variant++) {
+        mw_packet_head h;
+        CHECK(mw_packet_head_read(cut.data[key], cut.size[key], MW_FORMAT_VERSION, &h) == MW_OK);
+        h.seg_start = variant == 0 ? h.seg_start + 1 : variant == 1 ? h.seg_start - 1 : 0;
+        mw_bytes b;
+        mw_bytes_init(&b);
+        mw_packet_head_write(&b, &h);
+        mw_bytes_put(&b, h.body, h.body_size);
+        mw_decoder_settings ds;
+        mw_decoder_default_settings(&ds);
+        mw_decoder *dec = NULL;
+        CHECK(mw_decoder_open(&dec, &ds) == MW_OK);
+        for (size_t i = 0; i < key; i++)
+            CHECK(mw_decoder_send_packet(dec, cut.data[i], cut.size[i]) == MW_OK);
+        CHECKF(mw_decoder_send_packet(dec, b.buf, b.size) == MW_ECORRUPT, "segment 1 at %llu",
+               (unsigned long long)h.seg_start);
+        mw_decoder_close(&dec);
+        mw_bytes_free(&b);
+    }
+    pktlist_free(&cut);
+    pktlist_free(&one);
+    free(out);
+
+    const char *dir = check_data_dir();
+    char pc2[1024], obj[1024];
+    snprintf(pc2, sizeof(pc2), "%s/cow.pc2", dir ? dir : ".");
+    snprintf(obj, sizeof(obj), "%s/cow.obj", dir ? dir : ".");
+    mw_anim cow;
+    if (dir && mw_anim_read(&cow, pc2, obj, NULL, NULL) == MW_OK) {
+        mw_encoder_default_settings(&s);
+        s.rmse = 3e-4;
+        pktlist pk = {0};
+        CHECK(encode_anim(&s, &cow, &pk) == 0);
+        CHECK(segment_start(&pk, 0) == 0 && segment_start(&pk, 1) < 0);
+        pktlist_free(&pk);
+        mw_anim_free(&cow);
+    }
+}
+
 int main(void)
 {
     if (make_cloth(&cloth, 400, 0) < 0) {
@@ -635,6 +731,7 @@ int main(void)
     test_steps();
     test_keys();
     test_levels_choice();
+    test_cuts();
     test_real_data();
     mw_anim_free(&cloth);
     return check_done();

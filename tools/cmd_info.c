@@ -237,11 +237,15 @@ int cmd_info(int argc, char **argv)
         printf("profile     %s\n", profile_name(info.profile));
         printf("prefilter   %s\n", prefilter_name(info.prefilter));
         printf("order       %s\n", order_name(info.order));
-        printf("levels      %u\n", info.levels);
+        /* From format version 3 segments may be shorter than the header's
+         * length (cut where the motion settles) and levels vary: the
+         * header gives the bounds, the KEY packets count the cuts. */
+        int v3 = info.format_version >= 3;
+        printf("levels      %s%u\n", v3 ? "at most " : "", info.levels);
         if (info.segment_frames)
-            printf("segment     %u frames\n", info.segment_frames);
+            printf("segment     %s%u frames\n", v3 ? "at most " : "", info.segment_frames);
         else
-            printf("segment     whole animation\n");
+            printf("segment     %s\n", v3 ? "no fixed length" : "whole animation");
         printf("bytes       %llu\n", (unsigned long long)bytes);
         printf("bpfv        %.4f\n", bpfv);
         printf("packets     %llu (header %llu, key %llu, nodes %llu, end %llu)\n",

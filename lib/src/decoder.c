@@ -479,12 +479,16 @@ static int get_segment(mw_decoder *d, const mw_packet_head *p, dseg **out)
 {
     *out = NULL;
     uint64_t end = p->seg_start + p->seg_frames;
-    if (d->h.segment_frames &&
-        (p->seg_frames > d->h.segment_frames ||
-         p->seg_start != (uint64_t)p->segment * d->h.segment_frames))
+    if (d->h.segment_frames && p->seg_frames > d->h.segment_frames)
         return MW_ECORRUPT;
-    if (!d->h.segment_frames && (p->segment != 0 || p->seg_start != 0))
+    if (d->h.version >= 3) {
+        /* Segments name their start; segment 0 alone starts at frame 0. */
+        if ((p->segment == 0) != (p->seg_start == 0))
+            return MW_ECORRUPT;
+    } else if (d->h.segment_frames ? p->seg_start != (uint64_t)p->segment * d->h.segment_frames
+                                   : (p->segment != 0 || p->seg_start != 0)) {
         return MW_ECORRUPT;
+    }
     uint64_t total = known_total(d);
     if (total && end > total)
         return MW_ECORRUPT;
@@ -501,9 +505,15 @@ static int get_segment(mw_decoder *d, const mw_packet_head *p, dseg **out)
             *out = g;
             return MW_OK;
         }
-        if (g->start >= end)
+        /* Segments follow one another in index order, without gaps
+         * between consecutive indices. */
+        if (g->start >= end) {
+            if (g->index < p->segment || (g->index == p->segment + 1 && g->start != end))
+                return MW_ECORRUPT;
             break;
-        if (g->start + g->n > p->seg_start)
+        }
+        if (g->start + g->n > p->seg_start || g->index > p->segment ||
+            (g->index + 1 == p->segment && g->start + g->n != p->seg_start))
             return MW_ECORRUPT;
     }
     /* Late: output has already passed it. */

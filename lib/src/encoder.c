@@ -62,6 +62,8 @@ struct mw_encoder {
     uint32_t seg_len;      /* frames per segment */
     int choose_levels;     /* pick each segment's levels (choose_levels) */
     uint32_t seg_levels;   /* the current segment's */
+    double error_scale;    /* the current segment's error, relative to the setting's (choose_cut) */
+    uint32_t known_levels; /* the current segment's levels when choose_cut measured them */
 
     float *buf;            /* frames, then coefficient rows, of the current segment,
                               then the rows quantised in place (int32_t) */
@@ -175,6 +177,7 @@ int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s, uint32_t num
         e->s.levels = e->s.profile == MW_PROFILE_PAPER ? MW_MAX_LEVELS : MW_LEVELS_DEFAULT;
     }
     e->seg_levels = e->s.levels;
+    e->error_scale = 1.0;
     int err = mw_topology_build(&e->topo, num_vertices, triangles, num_triangles);
     if (err < 0) {
         free(e);
@@ -1157,7 +1160,7 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
     size_t cstride = total > RATE_SAMPLE ? (total + RATE_SAMPLE - 1) / RATE_SAMPLE : 1;
     if (cstride > 1 && cstride % 3 == 0)
         cstride++;
-    double want = e->s.rmse * diag;
+    double want = e->s.rmse * diag * e->error_scale;
     double lo = want * 0.5, hi = want * 4096;
     /* The sample, gathered once: the bisection reads it 30 times. */
     size_t ns = (e->nch + cstride - 1) / cstride, cnt = ns * L->count;
@@ -1213,31 +1216,99 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
  */
 #define LEVELS_TIE 0.005
 
-/* Bytes of the miniature (vertices at traversal positions pos, m of them,
- * triangles tris) coded with levels; -1 on failure. */
-static int64_t miniature_bytes(mw_encoder *e, uint32_t n, const uint32_t *pos, uint32_t m,
-                               const uint32_t *tris, uint32_t nt, double rmse,
-                               uint32_t levels, float *frame)
+typedef struct miniature {
+    uint32_t m, nt;
+    uint32_t *pos;   /* m traversal positions of the full mesh */
+    uint32_t *tris;  /* nt triangles over 0 .. m - 1 */
+    float *frame;    /* 3m, scratch */
+} miniature;
+
+static void miniature_free(miniature *mi)
 {
+    free(mi->pos);
+    free(mi->tris);
+    free(mi->frame);
+    memset(mi, 0, sizeof(*mi));
+}
+
+static int miniature_build(const mw_encoder *e, miniature *mi)
+{
+    const uint32_t nv = e->topo.nv;
+    uint32_t patches = nv <= ALLOC_VERTICES ? 1 : ALLOC_PATCHES;
+    uint32_t run = nv <= ALLOC_VERTICES ? nv : ALLOC_VERTICES / ALLOC_PATCHES;
+    memset(mi, 0, sizeof(*mi));
+    uint32_t *sub = malloc((size_t)nv * sizeof(*sub)); /* position -> index, or none */
+    mi->pos = malloc((size_t)run * patches * sizeof(*mi->pos));
+    mi->tris = malloc(((size_t)e->topo.nt * 3 + 1) * sizeof(*mi->tris));
+    mi->frame = malloc((size_t)run * patches * 3 * sizeof(*mi->frame));
+    if (!sub || !mi->pos || !mi->tris || !mi->frame) {
+        free(sub);
+        miniature_free(mi);
+        return MW_ENOMEM;
+    }
+    for (uint32_t p = 0; p < nv; p++)
+        sub[p] = UINT32_MAX;
+    for (uint32_t j = 0; j < patches; j++) {
+        uint32_t r0 = (uint32_t)((uint64_t)(nv - run) * j / (patches > 1 ? patches - 1 : 1));
+        for (uint32_t k = 0; k < run; k++)
+            if (sub[r0 + k] == UINT32_MAX) {
+                sub[r0 + k] = mi->m;
+                mi->pos[mi->m++] = r0 + k;
+            }
+    }
+    for (uint32_t t = 0; t < e->topo.nt; t++) {
+        uint32_t a = sub[e->topo.rank[e->topo.tris[3 * (size_t)t]]];
+        uint32_t b = sub[e->topo.rank[e->topo.tris[3 * (size_t)t + 1]]];
+        uint32_t c = sub[e->topo.rank[e->topo.tris[3 * (size_t)t + 2]]];
+        if (a != UINT32_MAX && b != UINT32_MAX && c != UINT32_MAX) {
+            mi->tris[3 * (size_t)mi->nt] = a;
+            mi->tris[3 * (size_t)mi->nt + 1] = b;
+            mi->tris[3 * (size_t)mi->nt + 2] = c;
+            mi->nt++;
+        }
+    }
+    free(sub);
+    return MW_OK;
+}
+
+/* Bytes of the miniature of buffered frames [f0, f0 + n) coded with levels
+ * at an RMS vertex error of abs_err (the miniature's target is relative to
+ * its own box); -1 when it cannot say. */
+static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
+                               double abs_err, uint32_t levels)
+{
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t f = f0; f < f0 + n; f++)
+        for (uint32_t j = 0; j < mi->m; j++)
+            for (int a = 0; a < 3; a++) {
+                float v = e->buf[(size_t)f * e->nch + 3 * (size_t)mi->pos[j] + a];
+                lo[a] = v < lo[a] ? v : lo[a];
+                hi[a] = v > hi[a] ? v : hi[a];
+            }
+    double d2 = 0;
+    for (int a = 0; a < 3; a++)
+        d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
+    if (!(d2 > 0) || !(abs_err / sqrt(d2) < 0.5))
+        return -1; /* nothing moves or has extent: nothing to compare */
     mw_encoder_settings ms = e->s;
     ms.levels = levels;
+    ms.segment_frames = 0;
+    ms.total_frames = n;
+    ms.rmse = abs_err / sqrt(d2);
     ms.order = MW_ORDER_TIME; /* every order then picks alike, and so quantises alike */
     /* The quickest quantiser: the depths differ by more than it changes. */
     ms.effort = 0;
     ms.uniform_steps = 1;
-    ms.segment_frames = 0;
-    ms.total_frames = n;
-    ms.rmse = rmse;
     mw_encoder *me = NULL;
-    if (mw_encoder_open(&me, &ms, m, tris, nt) < 0)
+    if (mw_encoder_open(&me, &ms, mi->m, mi->tris, mi->nt) < 0)
         return -1;
     int64_t bytes = 0;
     int err = MW_OK;
-    for (uint32_t f = 0; f < n && err == MW_OK; f++) {
+    for (uint32_t f = f0; f < f0 + n && err == MW_OK; f++) {
         const float *row = e->buf + (size_t)f * e->nch;
-        for (uint32_t j = 0; j < m; j++)
-            memcpy(frame + 3 * (size_t)j, row + 3 * (size_t)pos[j], 3 * sizeof(float));
-        err = mw_encoder_send_frame(me, frame);
+        for (uint32_t j = 0; j < mi->m; j++)
+            memcpy(mi->frame + 3 * (size_t)j, row + 3 * (size_t)mi->pos[j], 3 * sizeof(float));
+        err = mw_encoder_send_frame(me, mi->frame);
     }
     if (err == MW_OK)
         err = mw_encoder_finish(me);
@@ -1248,84 +1319,137 @@ static int64_t miniature_bytes(mw_encoder *e, uint32_t n, const uint32_t *pos, u
     return err == MW_EEOF ? bytes : -1;
 }
 
+/* The fewest bytes of frames [f0, f0 + n) over the levels the setting
+ * allows, into *bytes, with those levels into *levels; 0 levels when the
+ * miniature cannot say. */
+static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
+                           double abs_err, int64_t *bytes, uint32_t *levels)
+{
+    int64_t b[MW_MAX_LEVELS + 1], best = -1;
+    *levels = 0;
+    *bytes = -1;
+    for (uint32_t l = 1; l <= e->s.levels; l++) {
+        if ((b[l] = miniature_bytes(e, mi, f0, n, abs_err, l)) < 0)
+            return;
+        if (best < 0 || b[l] < best)
+            best = b[l];
+    }
+    for (uint32_t l = 1; l <= e->s.levels; l++)
+        if ((double)b[l] <= (double)best * (1 + LEVELS_TIE)) {
+            *levels = l;
+            *bytes = b[l];
+            return;
+        }
+}
+
+/* The RMS vertex error the current segment aims at. */
+static double segment_target(const mw_encoder *e)
+{
+    return e->s.rmse * bbox_diag(e) * e->error_scale;
+}
+
 /* Picks the levels of the segment's n buffered frames into *levels (the
  * setting's, unless choose_levels). */
 static int choose_levels(mw_encoder *e, uint32_t n, uint32_t *levels)
 {
-    *levels = e->s.levels;
-    if (!e->choose_levels || n < 8 || e->s.levels < 2)
+    *levels = e->known_levels ? e->known_levels : e->s.levels;
+    if (!e->choose_levels || e->known_levels || n < 8 || e->s.levels < 2)
         return MW_OK;
-    const uint32_t nv = e->topo.nv;
-    uint32_t patches = nv <= ALLOC_VERTICES ? 1 : ALLOC_PATCHES;
-    uint32_t run = nv <= ALLOC_VERTICES ? nv : ALLOC_VERTICES / ALLOC_PATCHES;
-    uint32_t *sub = malloc((size_t)nv * sizeof(*sub));      /* position -> index, or none */
-    uint32_t *pos = malloc((size_t)run * patches * sizeof(*pos));
-    uint32_t *tris = malloc(((size_t)e->topo.nt * 3 + 1) * sizeof(*tris));
-    float *frame = malloc((size_t)run * patches * 3 * sizeof(*frame));
-    int err = MW_OK;
-    if (!sub || !pos || !tris || !frame) {
-        err = MW_ENOMEM;
-        goto done;
+    miniature mi;
+    if (miniature_build(e, &mi) < 0)
+        return MW_ENOMEM;
+    int64_t bytes;
+    uint32_t best;
+    miniature_best(e, &mi, 0, n, segment_target(e), &bytes, &best);
+    if (best)
+        *levels = best;
+    miniature_free(&mi);
+    return MW_OK;
+}
+
+/*
+ * Segments of the encoder's choosing. Motion that comes to rest (a cloth
+ * that falls and settles, a character that stops) codes smaller as two
+ * segments: the busy start alone, at a coarser error and its own levels,
+ * and the calm rest, at a finer one, which is cheap there. The cloth cut
+ * by hand at frame 32, half the squared error on each side: 12% smaller
+ * at the same overall error (doc/results.md). A cut is considered where
+ * the rest of the segment moves, on average per frame, at most 1/CUT_CALM
+ * of what its start does; it is measured on the miniature with the
+ * squared error shared as in cut_shares, and kept if it promises CUT_GAIN.
+ * The total squared error stays the segment's: the overall error is what
+ * the setting asks.
+ */
+#define CUT_CALM 16
+#define CUT_GAIN 0.03
+#define CUT_MIN 16
+static const double cut_shares[] = {0.3, 0.5, 0.7};
+
+/* A cut of the n buffered frames into *cut (0: none) with the error
+ * scales of the two parts. */
+static int choose_cut(mw_encoder *e, uint32_t n, uint32_t *cut, double *scale_a,
+                      double *scale_b, uint32_t levels[2])
+{
+    *cut = 0;
+    *scale_a = *scale_b = 1.0;
+    levels[0] = levels[1] = 0;
+    if (!e->choose_levels || n < 4 * CUT_MIN)
+        return MW_OK;
+    miniature mi;
+    if (miniature_build(e, &mi) < 0)
+        return MW_ENOMEM;
+    /* The motion of each frame: squared displacement from the one before. */
+    double *energy = calloc(n, sizeof(*energy));
+    if (!energy) {
+        miniature_free(&mi);
+        return MW_ENOMEM;
     }
-    uint32_t m = 0, nt = 0;
-    for (uint32_t p = 0; p < nv; p++)
-        sub[p] = UINT32_MAX;
-    for (uint32_t j = 0; j < patches; j++) {
-        uint32_t r0 = (uint32_t)((uint64_t)(nv - run) * j / (patches > 1 ? patches - 1 : 1));
-        for (uint32_t k = 0; k < run; k++)
-            if (sub[r0 + k] == UINT32_MAX) {
-                sub[r0 + k] = m;
-                pos[m++] = r0 + k;
+    for (uint32_t f = 1; f < n; f++) {
+        const float *a = e->buf + (size_t)(f - 1) * e->nch, *b = e->buf + (size_t)f * e->nch;
+        for (uint32_t j = 0; j < mi.m; j++)
+            for (int k = 0; k < 3; k++) {
+                double d = (double)b[3 * (size_t)mi.pos[j] + k] - a[3 * (size_t)mi.pos[j] + k];
+                energy[f] += d * d;
             }
     }
-    for (uint32_t t = 0; t < e->topo.nt; t++) {
-        uint32_t a = sub[e->topo.rank[e->topo.tris[3 * (size_t)t]]];
-        uint32_t b = sub[e->topo.rank[e->topo.tris[3 * (size_t)t + 1]]];
-        uint32_t c = sub[e->topo.rank[e->topo.tris[3 * (size_t)t + 2]]];
-        if (a != UINT32_MAX && b != UINT32_MAX && c != UINT32_MAX) {
-            tris[3 * (size_t)nt] = a;
-            tris[3 * (size_t)nt + 1] = b;
-            tris[3 * (size_t)nt + 2] = c;
-            nt++;
+    uint32_t c = 0;
+    for (uint32_t cand = CUT_MIN; cand <= n / 2 && !c; cand *= 2) {
+        double before = 0, after = 0;
+        for (uint32_t f = 1; f < cand; f++)
+            before += energy[f];
+        for (uint32_t f = cand; f < n; f++)
+            after += energy[f];
+        if (after / (n - cand) * CUT_CALM <= before / (cand - 1))
+            c = cand;
+    }
+    free(energy);
+    if (!c) {
+        miniature_free(&mi);
+        return MW_OK;
+    }
+    double want = segment_target(e);
+    int64_t whole;
+    uint32_t lw;
+    miniature_best(e, &mi, 0, n, want, &whole, &lw);
+    levels[0] = lw; /* measured: no need to measure again */
+    int64_t best = whole;
+    for (size_t i = 0; i < sizeof(cut_shares) / sizeof(cut_shares[0]) && whole > 0; i++) {
+        double sa = sqrt(cut_shares[i] * n / c), sb = sqrt((1 - cut_shares[i]) * n / (n - c));
+        int64_t ba, bb;
+        uint32_t la, lb;
+        miniature_best(e, &mi, 0, c, want * sa, &ba, &la);
+        miniature_best(e, &mi, c, n - c, want * sb, &bb, &lb);
+        if (la && lb && ba + bb < best && (double)(ba + bb) < (double)whole * (1 - CUT_GAIN)) {
+            best = ba + bb;
+            *cut = c;
+            *scale_a = sa;
+            *scale_b = sb;
+            levels[0] = la;
+            levels[1] = lb;
         }
     }
-    /* The same absolute error: the target is relative to the diagonal,
-     * and the miniature's box is its own. */
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t f = 0; f < n; f++)
-        for (uint32_t j = 0; j < m; j++)
-            for (int a = 0; a < 3; a++) {
-                float v = e->buf[(size_t)f * e->nch + 3 * (size_t)pos[j] + a];
-                lo[a] = v < lo[a] ? v : lo[a];
-                hi[a] = v > hi[a] ? v : hi[a];
-            }
-    double d2 = 0;
-    for (int a = 0; a < 3; a++)
-        d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
-    if (!(d2 > 0))
-        goto done; /* nothing moves or has extent: nothing to compare */
-    double rmse = e->s.rmse * bbox_diag(e) / sqrt(d2);
-    if (!(rmse < 0.5))
-        goto done;
-    int64_t bytes[MW_MAX_LEVELS + 1], best = -1;
-    for (uint32_t l = 1; l <= e->s.levels; l++) {
-        bytes[l] = miniature_bytes(e, n, pos, m, tris, nt, rmse, l, frame);
-        if (bytes[l] < 0)
-            goto done; /* keep the setting's */
-        if (best < 0 || bytes[l] < best)
-            best = bytes[l];
-    }
-    for (uint32_t l = 1; l <= e->s.levels; l++)
-        if ((double)bytes[l] <= (double)best * (1 + LEVELS_TIE)) {
-            *levels = l;
-            break;
-        }
-done:
-    free(sub);
-    free(pos);
-    free(tris);
-    free(frame);
-    return err;
+    miniature_free(&mi);
+    return MW_OK;
 }
 
 static int encode_segment(mw_encoder *e)
@@ -1362,6 +1486,48 @@ static int encode_segment(mw_encoder *e)
     e->seg_start += n;
     e->nbuf = 0;
     return e->error ? MW_ENOMEM : MW_OK;
+}
+
+/* Codes the buffered frames: as one segment, or cut in two (choose_cut).
+ * The first part is coded from a copy, so that its coefficient rows, a
+ * few more than its frames, cannot overwrite the second part's frames;
+ * those then move to the front of the buffer. */
+static int encode_buffered(mw_encoder *e)
+{
+    uint32_t n = e->nbuf, cut, levels[2];
+    double sa, sb;
+    int err = choose_cut(e, n, &cut, &sa, &sb, levels);
+    if (err < 0)
+        return err;
+    e->known_levels = levels[0];
+    if (!cut) {
+        err = encode_segment(e);
+        e->known_levels = 0;
+        return err;
+    }
+    float *all = e->buf, *part = mw_bigbuf_alloc((size_t)cut * e->nch * sizeof(float));
+    size_t all_rows = e->buf_rows;
+    if (!part)
+        return MW_ENOMEM;
+    memcpy(part, all, (size_t)cut * e->nch * sizeof(float));
+    e->buf = part;
+    e->buf_rows = cut;
+    e->nbuf = cut;
+    e->error_scale = sa;
+    err = encode_segment(e);
+    free(e->buf); /* encode_segment may have grown it */
+    e->buf = all;
+    e->buf_rows = all_rows;
+    if (err == MW_OK) {
+        memmove(all, all + (size_t)cut * e->nch, (size_t)(n - cut) * e->nch * sizeof(float));
+        e->nbuf = n - cut;
+        e->error_scale = sb;
+        e->known_levels = levels[1];
+        err = encode_segment(e);
+    }
+    e->error_scale = 1.0;
+    e->known_levels = 0;
+    return err;
 }
 
 static void emit_header(mw_encoder *e, const float *frame0)
@@ -1458,7 +1624,7 @@ int mw_encoder_send_frame(mw_encoder *e, const float *xyz)
     e->nbuf++;
     e->frames_in++;
     if (e->nbuf == e->seg_len)
-        return encode_segment(e);
+        return encode_buffered(e);
     return e->error ? MW_ENOMEM : MW_OK;
 }
 
@@ -1475,7 +1641,7 @@ int mw_encoder_finish(mw_encoder *e)
         return MW_EINVAL;
     int err = MW_OK;
     if (e->nbuf)
-        err = encode_segment(e);
+        err = encode_buffered(e);
     if (err < 0)
         return err;
     mw_bytes b;

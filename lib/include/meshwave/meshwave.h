@@ -73,7 +73,10 @@ typedef struct mw_encoder_settings {
     mw_profile profile;
     mw_prefilter prefilter;   /* default profile: POSITION; paper: VELOCITY */
     mw_order order;           /* TIME */
-    uint32_t segment_frames;  /* frames per independent tree; 0 = one tree for all */
+    uint32_t segment_frames;  /* frames per independent tree; 0 = one tree for all. With
+                                 levels 0 in the default profile (--rmse), the encoder may
+                                 also cut a tree where its motion comes to rest (doc/codec.md):
+                                 this is then the most frames a tree has */
     uint64_t total_frames;    /* frames that will be sent, written in the header; 0 = unknown.
                                  More are refused; fewer are fine (END has the count) */
     uint32_t fps_num, fps_den;/* frame rate, 25/1 unless set */
