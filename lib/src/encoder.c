@@ -1206,8 +1206,8 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
  * spans (a travelling wave: 3 levels take 0.28 bpfv where 2 take 0.50 at
  * the same error); captured motion, whose detail is short-lived, codes
  * smaller with 1 or 2 (cow 10% smaller with 1 than with 3), and every node
- * spanning fewer frames lets frames complete sooner. No rule read off the
- * signal predicted it well enough, so the encoder measures: a miniature of
+ * spanning fewer frames lets frames complete sooner. Rather than guess from
+ * the signal, the encoder measures: a miniature of
  * the segment (every vertex of a small mesh, else ALLOC_PATCHES runs of the
  * traversal, the triangles among them) is encoded at each candidate with
  * the same settings (but the time order and the quickest quantiser) and
