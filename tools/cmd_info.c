@@ -11,13 +11,15 @@ static const char info_help[] =
     "usage: meshwave info IN.mwv [--schedule] [--json]\n"
     "\n"
     "Prints what a .mwv stream holds ('-' reads it from stdin): vertices, triangles,\n"
-    "frames, fps, profile, prefilter, order, segment length, bytes, bpfv (every byte of\n"
-    "the file, topology included) and the packets by type.\n"
+    "frames, fps, profile, prefilter, order, segment length, the segments (each one's\n"
+    "frames), bytes, bpfv (every byte of the file, topology included) and the packets\n"
+    "by type.\n"
     "\n"
     "  --schedule   also decode the stream and list, after each record, its end offset in\n"
     "               the file and how many frames are then complete\n"
     "  --json       one JSON object: bytes, vertices, triangles, frames, fps, bpfv,\n"
-    "               packets {header, key, nodes, end, total}, ... and with --schedule\n"
+    "               packets {header, key, nodes, end, total}, segments [{index, start,\n"
+    "               frames}, ...], ... and with --schedule\n"
     "               \"schedule\": [{\"end\": BYTES, \"complete\": FRAMES}, ...]\n"
     "  -h, --help   show this help\n";
 
@@ -34,6 +36,17 @@ typedef struct step {
     uint64_t end;
     uint64_t complete;
 } step;
+
+/* A segment as its packets place it (from format version 3 the encoder
+ * chooses where they start). */
+typedef struct seg_span {
+    uint32_t index;
+    uint64_t start;
+    uint32_t frames;
+} seg_span;
+
+/* The segments shown in the text form; JSON lists them all. */
+#define SHOW_SEGMENTS 8
 
 static const char *profile_name(mw_profile p)
 {
@@ -95,6 +108,8 @@ int cmd_info(int argc, char **argv)
     float *scratch = NULL;
     step *steps = NULL;
     size_t nsteps = 0, capsteps = 0;
+    seg_span *segs = NULL;
+    size_t nsegs = 0, capsegs = 0;
     uint64_t counts[4] = {0, 0, 0, 0}, packets = 0, last_frame_end = 0;
     if (mwv_open(&rd, input, UINT64_MAX) != CLI_OK)
         return CLI_FAIL;
@@ -147,6 +162,25 @@ int cmd_info(int argc, char **argv)
             counts[pi.type]++;
         if (pi.type != MW_PACKET_HEADER && pi.last_frame + 1 > last_frame_end)
             last_frame_end = pi.last_frame + 1;
+        if ((pi.type == MW_PACKET_KEY || pi.type == MW_PACKET_NODES) &&
+            (!nsegs || segs[nsegs - 1].index != pi.segment)) {
+            /* A stream sends a segment's packets together: a new index
+             * is a new segment (a repeat of an earlier one is listed again). */
+            if (nsegs == capsegs) {
+                size_t cap = capsegs ? capsegs * 2 : 16;
+                seg_span *b = realloc(segs, cap * sizeof *b);
+                if (!b) {
+                    cli_error("%s: %s", rd.name, mw_strerror(MW_ENOMEM));
+                    goto done;
+                }
+                segs = b;
+                capsegs = cap;
+            }
+            segs[nsegs].index = pi.segment;
+            segs[nsegs].start = pi.segment_start;
+            segs[nsegs].frames = pi.segment_frames;
+            nsegs++;
+        }
         /* The header always goes to the decoder; the rest only for the schedule. */
         if (!have_info || schedule) {
             e = mw_decoder_send_packet(dec, payload, size);
@@ -218,6 +252,11 @@ int cmd_info(int argc, char **argv)
                (unsigned long long)counts[0], (unsigned long long)counts[1],
                (unsigned long long)counts[2], (unsigned long long)counts[3],
                (unsigned long long)packets);
+        printf(", \"segments\": [");
+        for (size_t i = 0; i < nsegs; i++)
+            printf("%s{\"index\": %u, \"start\": %llu, \"frames\": %u}", i ? ", " : "",
+                   segs[i].index, (unsigned long long)segs[i].start, segs[i].frames);
+        printf("]");
         if (schedule) {
             printf(", \"schedule\": [");
             for (size_t i = 0; i < nsteps; i++)
@@ -246,6 +285,11 @@ int cmd_info(int argc, char **argv)
             printf("segment     %s%u frames\n", v3 ? "at most " : "", info.segment_frames);
         else
             printf("segment     %s\n", v3 ? "no fixed length" : "whole animation");
+        printf("segments    %zu", nsegs);
+        for (size_t i = 0; i < nsegs && i < SHOW_SEGMENTS; i++)
+            printf("%s%llu-%llu", i ? ", " : " (frames ", (unsigned long long)segs[i].start,
+                   (unsigned long long)(segs[i].start + segs[i].frames - 1));
+        printf("%s\n", nsegs > SHOW_SEGMENTS ? ", ...)" : nsegs ? ")" : "");
         printf("bytes       %llu\n", (unsigned long long)bytes);
         printf("bpfv        %.4f\n", bpfv);
         printf("packets     %llu (header %llu, key %llu, nodes %llu, end %llu)\n",
@@ -267,6 +311,7 @@ int cmd_info(int argc, char **argv)
 
 done:
     free(steps);
+    free(segs);
     free(scratch);
     mw_decoder_close(&dec);
     mwv_close(&rd);

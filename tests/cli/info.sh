@@ -19,6 +19,10 @@ check "$T/i.json" "j['packets']['header'] == 1 and j['packets']['end'] == 1" "on
 check "$T/i.json" "j['packets']['total'] == sum(v for k, v in j['packets'].items() if k != 'total')" "packet total"
 check "$T/i.json" "j['profile'] == 'default' and j['order'] == 'time'" "defaults"
 check "$T/i.json" "'schedule' not in j" "schedule without --schedule"
+# Segments tile the frames in order (the encoder may cut the drape where it settles).
+check "$T/i.json" "j['segments'][0]['start'] == 0 and all(a['start'] + a['frames'] == b['start'] and a['index'] + 1 == b['index'] for a, b in zip(j['segments'], j['segments'][1:]))" "segments do not follow one another"
+check "$T/i.json" "sum(g['frames'] for g in j['segments']) == $F" "segments do not cover the frames"
+check "$T/i.json" "len(j['segments']) == j['packets']['key'] + 1" "one KEY per segment after the first"
 
 run 0 "$MW" info "$T/cloth.mwv" --json --schedule
 cp "$T/out" "$T/s.json"
@@ -31,7 +35,7 @@ check "$T/s.json" "j['schedule'][0]['complete'] < $F" "every frame complete afte
 
 # The text forms.
 run 0 "$MW" info "$T/cloth.mwv"
-for key in vertices triangles frames fps profile prefilter order segment bytes bpfv packets; do
+for key in vertices triangles frames fps profile prefilter order segment segments bytes bpfv packets; do
     grep -q "^$key " "$T/out" || fail "info does not print $key"
 done
 grep -q "^vertices *$V\$" "$T/out" || fail "info text: vertices"
