@@ -18,10 +18,13 @@ unit_tests = {
   'truncation' : 'robustness',
 }
 
+# test_codec encodes the cloth and the real sequences dozens of times, each
+# default encode with its level and cut miniatures: about 10 s in a release
+# build, 210 s under the sanitizers (run-all.sh's build-asan).
 foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
-  test(name, exe, suite : suite, env : test_env, timeout : 300,
+  test(name, exe, suite : suite, env : test_env, timeout : name == 'codec' ? 900 : 300,
     workdir : meson.current_build_dir())
 endforeach
 
