@@ -48,6 +48,20 @@ typedef struct seg_span {
 /* The segments shown in the text form; JSON lists them all. */
 #define SHOW_SEGMENTS 8
 
+/* p, an array of *cap elements of size bytes holding n, with room for one
+ * more (doubling; first: the first allocation's count); NULL when out of
+ * memory, p then unchanged. */
+static void *room_for_one(void *p, size_t *cap, size_t n, size_t size, size_t first)
+{
+    if (n < *cap)
+        return p;
+    size_t c = *cap ? *cap * 2 : first;
+    void *b = realloc(p, c * size);
+    if (b)
+        *cap = c;
+    return b;
+}
+
 static const char *profile_name(mw_profile p)
 {
     return p == MW_PROFILE_PAPER ? "paper" : p == MW_PROFILE_DEFAULT ? "default" : "unknown";
@@ -166,16 +180,12 @@ int cmd_info(int argc, char **argv)
             (!nsegs || segs[nsegs - 1].index != pi.segment)) {
             /* A stream sends a segment's packets together: a new index
              * is a new segment (a repeat of an earlier one is listed again). */
-            if (nsegs == capsegs) {
-                size_t cap = capsegs ? capsegs * 2 : 16;
-                seg_span *b = realloc(segs, cap * sizeof *b);
-                if (!b) {
-                    cli_error("%s: %s", rd.name, mw_strerror(MW_ENOMEM));
-                    goto done;
-                }
-                segs = b;
-                capsegs = cap;
+            seg_span *b = room_for_one(segs, &capsegs, nsegs, sizeof *segs, 16);
+            if (!b) {
+                cli_error("%s: %s", rd.name, mw_strerror(MW_ENOMEM));
+                goto done;
             }
+            segs = b;
             segs[nsegs].index = pi.segment;
             segs[nsegs].start = pi.segment_start;
             segs[nsegs].frames = pi.segment_frames;
@@ -207,16 +217,12 @@ int cmd_info(int argc, char **argv)
                 while (mw_decoder_get_frame(dec, MW_FRAME_COMPLETE, scratch, &fno) == MW_OK) {
                 }
             }
-            if (nsteps == capsteps) {
-                size_t cap = capsteps ? capsteps * 2 : 256;
-                step *b = realloc(steps, cap * sizeof *b);
-                if (!b) {
-                    cli_error("%s: %s", rd.name, mw_strerror(MW_ENOMEM));
-                    goto done;
-                }
-                steps = b;
-                capsteps = cap;
+            step *b = room_for_one(steps, &capsteps, nsteps, sizeof *steps, 256);
+            if (!b) {
+                cli_error("%s: %s", rd.name, mw_strerror(MW_ENOMEM));
+                goto done;
             }
+            steps = b;
             steps[nsteps].end = end;
             steps[nsteps].complete = mw_decoder_frames_complete(dec);
             nsteps++;

@@ -269,6 +269,12 @@ static double bbox_diag(const mw_encoder *e)
     return d > 1e-12 ? d : 1e-12;
 }
 
+/* The RMS vertex error the current segment aims at (--rmse mode). */
+static double segment_target(const mw_encoder *e)
+{
+    return e->s.rmse * bbox_diag(e) * e->error_scale;
+}
+
 /* The key's grid step: fine enough that the wavelet does not have to carry
  * its rounding, coarse enough not to spend bits on invisible precision. */
 static double key_step(const mw_encoder *e, double base_step)
@@ -1160,7 +1166,7 @@ static void choose_quantiser(mw_encoder *e, double *base, double *threshold)
     size_t cstride = total > RATE_SAMPLE ? (total + RATE_SAMPLE - 1) / RATE_SAMPLE : 1;
     if (cstride > 1 && cstride % 3 == 0)
         cstride++;
-    double want = e->s.rmse * diag * e->error_scale;
+    double want = segment_target(e);
     double lo = want * 0.5, hi = want * 4096;
     /* The sample, gathered once: the bisection reads it 30 times. */
     size_t ns = (e->nch + cstride - 1) / cstride, cnt = ns * L->count;
@@ -1272,29 +1278,15 @@ static int miniature_build(const mw_encoder *e, miniature *mi)
 }
 
 /* Bytes of the miniature of buffered frames [f0, f0 + n) coded with levels
- * at an RMS vertex error of abs_err (the miniature's target is relative to
- * its own box); -1 when it cannot say. */
+ * at rmse (relative to the miniature's own box); -1 when it cannot say. */
 static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
-                               double abs_err, uint32_t levels)
+                               double rmse, uint32_t levels)
 {
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t f = f0; f < f0 + n; f++)
-        for (uint32_t j = 0; j < mi->m; j++)
-            for (int a = 0; a < 3; a++) {
-                float v = e->buf[(size_t)f * e->nch + 3 * (size_t)mi->pos[j] + a];
-                lo[a] = v < lo[a] ? v : lo[a];
-                hi[a] = v > hi[a] ? v : hi[a];
-            }
-    double d2 = 0;
-    for (int a = 0; a < 3; a++)
-        d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
-    if (!(d2 > 0) || !(abs_err / sqrt(d2) < 0.5))
-        return -1; /* nothing moves or has extent: nothing to compare */
     mw_encoder_settings ms = e->s;
     ms.levels = levels;
     ms.segment_frames = 0;
     ms.total_frames = n;
-    ms.rmse = abs_err / sqrt(d2);
+    ms.rmse = rmse;
     ms.order = MW_ORDER_TIME; /* every order then picks alike, and so quantises alike */
     /* The quickest quantiser: the depths differ by more than it changes. */
     ms.effort = 0;
@@ -1319,17 +1311,31 @@ static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, 
     return err == MW_EEOF ? bytes : -1;
 }
 
-/* The fewest bytes of frames [f0, f0 + n) over the levels the setting
- * allows, into *bytes, with those levels into *levels; 0 levels when the
- * miniature cannot say. */
+/* The fewest bytes of frames [f0, f0 + n) at an RMS vertex error of
+ * abs_err over the levels the setting allows, into *bytes, with those
+ * levels into *levels; 0 levels when the miniature cannot say. */
 static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
                            double abs_err, int64_t *bytes, uint32_t *levels)
 {
     int64_t b[MW_MAX_LEVELS + 1], best = -1;
     *levels = 0;
     *bytes = -1;
+    /* The miniature's target is relative to its own box over these frames. */
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t f = f0; f < f0 + n; f++)
+        for (uint32_t j = 0; j < mi->m; j++)
+            for (int a = 0; a < 3; a++) {
+                float v = e->buf[(size_t)f * e->nch + 3 * (size_t)mi->pos[j] + a];
+                lo[a] = v < lo[a] ? v : lo[a];
+                hi[a] = v > hi[a] ? v : hi[a];
+            }
+    double d2 = 0;
+    for (int a = 0; a < 3; a++)
+        d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
+    if (!(d2 > 0) || !(abs_err / sqrt(d2) < 0.5))
+        return; /* nothing moves or has extent: nothing to compare */
     for (uint32_t l = 1; l <= e->s.levels; l++) {
-        if ((b[l] = miniature_bytes(e, mi, f0, n, abs_err, l)) < 0)
+        if ((b[l] = miniature_bytes(e, mi, f0, n, abs_err / sqrt(d2), l)) < 0)
             return;
         if (best < 0 || b[l] < best)
             best = b[l];
@@ -1340,12 +1346,6 @@ static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint
             *bytes = b[l];
             return;
         }
-}
-
-/* The RMS vertex error the current segment aims at. */
-static double segment_target(const mw_encoder *e)
-{
-    return e->s.rmse * bbox_diag(e) * e->error_scale;
 }
 
 /* Picks the levels of the segment's n buffered frames into *levels (the
