@@ -226,9 +226,12 @@ typedef struct mw_stream_info {
     uint32_t num_triangles;
     const uint32_t *triangles;
     uint64_t total_frames;    /* 0 = unknown (live) */
-    uint32_t segment_frames;  /* 0 = one segment */
+    uint32_t segment_frames;  /* frames per segment, 0 = one segment; from format version 3
+                                 the most a segment has (0 = no bound): the encoder may cut
+                                 shorter ones, and each packet names its segment's start */
     uint32_t fps_num, fps_den;
-    uint32_t levels;          /* wavelet levels per segment (version 1: MW_MAX_LEVELS) */
+    uint32_t levels;          /* wavelet levels per segment (version 1: MW_MAX_LEVELS); from
+                                 version 3 the most a segment has */
     uint32_t reserved[7];     /* zero; room for more without an ABI break (0.2.0 added
                                  levels and this; 0.1.0 callers must be rebuilt) */
 } mw_stream_info;
