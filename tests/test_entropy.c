@@ -417,7 +417,7 @@ static void test_rc_model(void)
     /* the cost table against -log2 for every probability a model can give */
     int worst = 0;
     for (uint32_t p = 1; p < 65536; p += 2) {
-        m.fast = m.slow = (uint16_t)p;
+        m.fast = m.slow = m.p0 = (uint16_t)p;
         m.slow_frac = 0;
         for (int bit = 0; bit < 2; bit++) {
             double want = -256.0 * log2((bit ? 65536.0 - p : (double)p) / 65536.0);
@@ -799,8 +799,8 @@ static void test_huff_round_trip(void)
         freq[syms[i]]++;
     static const int limits[] = { 20, 15, 11, 10, 9 };
     for (size_t t = 0; t < sizeof limits / sizeof limits[0]; t++) {
-        int err, extra, maxl;
-        double ns;
+        int err = 0, extra = 0, maxl = 0;
+        double ns = 0;
         CHECK(mw_huff_lengths(freq, NSYM, limits[t], len) == 0);
         kraft_of(len, NSYM, &maxl);
         int good = huff_round_trip(len, NSYM, syms, N, &err, &extra, &ns);

@@ -236,11 +236,14 @@ fail:
 /* Magnitude contexts: the bit length of the expected residual magnitude. */
 #define MAG_CTX 12
 
-/* floor(v / 2^s + 1/2) for any sign, without relying on >> of negatives. */
+/* floor(v / 2^s + 1/2) for |v| < 2^61 (the coders' sums stay below
+ * 2^47), without relying on >> of negatives: offset by 2^62, a multiple of
+ * 2^s, shift unsigned, take the offset back. No branch on the sign, which
+ * the data decides. */
 static inline int64_t round_shift(int64_t v, int s)
 {
-    v += (int64_t)1 << (s - 1);
-    return v >= 0 ? v >> s : -((-v + ((int64_t)1 << s) - 1) >> s);
+    const uint64_t off = (uint64_t)1 << 62;
+    return (int64_t)(((uint64_t)v + off + ((uint64_t)1 << (s - 1))) >> s) - (int64_t)(off >> s);
 }
 
 static void stencils_free(stencils *st)
@@ -535,17 +538,22 @@ static inline void nbr_activity(const stencils *st, const uint16_t *act, uint32_
 #if MAG_CTX != 12
 #error "context() caps the bit length at 11"
 #endif
-static inline int context(uint32_t nbr, const uint16_t *act, const uint16_t *pact, size_t i, int axis)
+static inline int context_of(uint32_t est)
 {
     /* Bit lengths of 0..31; est >= 2^10 has 11 or more bits. */
     static const uint8_t len32[32] = {0, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4,
                                       5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5};
+    return est >= 1024 ? MAG_CTX - 1 : est >= 32 ? 5 + len32[est >> 5] : len32[est];
+}
+
+static inline int context(uint32_t nbr, const uint16_t *act, const uint16_t *pact, size_t i, int axis)
+{
     uint32_t est = nbr;
     if (axis)
         est += act[i - 1];
     if (pact)
         est += pact[i];
-    return est >= 1024 ? MAG_CTX - 1 : est >= 32 ? 5 + len32[est >> 5] : len32[est];
+    return context_of(est);
 }
 
 /* Activities are min(|e|, 2^16) in doc/format.md; they are held as 16 bits,
@@ -686,7 +694,7 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
                 int64_t tp = pres ? round_shift((int64_t)beta[l] * pres[i], BETA_SHIFT) : 0;
                 int64_t e = res[i] - tp;
                 int ctx = context(na[a], act, pact, i, a);
-                mw_rc_encode_bit(&rc, &m.zero[ctx], e != 0);
+                mw_rc_encode_skewed_bit(&rc, &m.zero[ctx], e != 0);
                 uint64_t mag = (uint64_t)(e < 0 ? -e : e);
                 act[i] = (uint16_t)(mag < ACT_MAX ? mag : ACT_MAX);
                 if (!e)
@@ -705,6 +713,82 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     return err ? err : (w->error ? MW_ENOMEM : MW_OK);
 }
 
+/* Inlined into each of its two calls, so that has_prev is a constant
+ * there and each case is a loop of its own. */
+#if defined(__GNUC__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
+/* rc_read's first pass over a node: every value's residual from the coder,
+ * stored as res = tp + e (the temporal prediction plus the residual, which
+ * is v - s: what the level's next node predicts from), and min(|e|,
+ * ACT_MAX) into act. None of it needs the node's values, only the
+ * contexts, so the coder runs here alone, in a short loop. sign_fixed is
+ * the sign's context when it does not follow tp (sign_ctx), else -1. */
+static ALWAYS_INLINE int read_residuals(mw_rc_dec *rc, coef_models *m, const stencils *st,
+                                        uint32_t nvr, int has_prev, int beta, int sign_fixed,
+                                        const int32_t *pres, const uint16_t *pact,
+                                        int32_t *res, uint16_t *act)
+{
+    for (uint32_t r = 0; r < nvr; r++) {
+        uint32_t na[3];
+        nbr_activity(st, act, r, na);
+        uint32_t prev_axis = 0; /* act of the vertex's previous axis */
+        for (int a = 0; a < 3; a++) {
+            size_t i = 3 * (size_t)r + a;
+            int64_t tp = has_prev ? round_shift((int64_t)beta * pres[i], BETA_SHIFT) : 0;
+            int ctx = context_of(na[a] + prev_axis + (has_prev ? pact[i] : 0u));
+            uint32_t mag = 0;
+            /* |tp| <= |pres[i]| (|beta| <= 1): a zero residual leaves an
+             * int32. */
+            res[i] = (int32_t)tp;
+            if (mw_rc_decode_skewed_bit(rc, &m->zero[ctx])) {
+                int sctx = sign_fixed >= 0 ? sign_fixed : tp < 0 ? 0 : tp == 0 ? 1 : 2;
+                int neg = mw_rc_decode_bit(rc, &m->sign[sctx]);
+                mag = mw_rc_decode_uint(rc, &m->mag[ctx]);
+                int64_t te = tp + (neg ? -(int64_t)mag - 1 : (int64_t)mag + 1);
+                /* Saturated, a value no encoder wrote is still out of
+                 * range in the second pass (|s| < 2^30 there). */
+                res[i] = (int32_t)(te > INT32_MAX ? INT32_MAX : te < -INT32_MAX ? -INT32_MAX : te);
+                mag = mag < ACT_MAX - 1 ? mag + 1 : ACT_MAX;
+            }
+            act[i] = (uint16_t)mag;
+            prev_axis = mag;
+        }
+        /* A damaged packet is noticed here at the latest, not after
+         * decoding millions of zeros from nothing. */
+        if (rc->error)
+            return MW_ECORRUPT;
+    }
+    return MW_OK;
+}
+
+/* rc_read's second pass: the values, v = s + res with s the spatial
+ * prediction from the node's earlier vertices. A value out of range is
+ * corruption, unless the packet's reference is a stand-in: then it is off
+ * only by the stand-in's error and is kept in range. */
+static int add_spatial(const stencils *st, uint32_t nvr, int ref_guessed, int32_t *res, int32_t *q)
+{
+    for (uint32_t r = 0; r < nvr; r++) {
+        int64_t sp[3];
+        spatial3(st, q, r, sp);
+        for (int a = 0; a < 3; a++) {
+            size_t i = 3 * (size_t)r + a;
+            int64_t v = sp[a] + res[i];
+            if (v > MW_COEF_MAX || v < -MW_COEF_MAX) {
+                if (!ref_guessed)
+                    return MW_ECORRUPT;
+                v = v > 0 ? MW_COEF_MAX : -MW_COEF_MAX;
+                res[i] = (int32_t)(v - sp[a]);
+            }
+            q[i] = (int32_t)v;
+        }
+    }
+    return MW_OK;
+}
+
 static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_coeftables *tab,
                    const mw_coefblock *b, mw_coef_sink sink, void *opaque)
 {
@@ -715,8 +799,11 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
     int32_t *q = tab->q;
     coef_models m;
     models_init(&m);
-    mw_rc_dec rc;
-    mw_rc_dec_init(&rc, data, size);
+    mw_rc_dec rc_init;
+    mw_rc_dec_init(&rc_init, data, size);
+    /* A copy whose address no out-of-line call sees: the compiler can keep
+     * the coder's state in registers through the loops. */
+    mw_rc_dec rc = rc_init;
     int beta[MAX_LEVELS], beta_sent[MAX_LEVELS];
     const int bias = beta_bias(b);
     for (int l = 0; l < MAX_LEVELS; l++)
@@ -740,43 +827,17 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
         }
         int32_t *res = tab->res[slot];
         uint16_t *act = tab->act[slot];
-        const int32_t *pres = prev >= 0 ? tab->res[prev] : NULL;
-        const uint16_t *pact = prev >= 0 ? tab->act[prev] : NULL;
-        for (uint32_t r = 0; r < b->nvr && err == MW_OK; r++) {
-            int64_t sp[3];
-            uint32_t na[3];
-            spatial3(st, q, r, sp);
-            nbr_activity(st, act, r, na);
-            for (int a = 0; a < 3; a++) {
-                size_t i = 3 * (size_t)r + a;
-                int64_t tp = pres ? round_shift((int64_t)beta[l] * pres[i], BETA_SHIFT) : 0;
-                int ctx = context(na[a], act, pact, i, a);
-                int64_t e = 0;
-                uint32_t mag = 0;
-                if (mw_rc_decode_bit(&rc, &m.zero[ctx])) {
-                    int neg = mw_rc_decode_bit(&rc, &m.sign[sign_ctx(b->version, l, tp)]);
-                    mag = mw_rc_decode_uint(&rc, &m.mag[ctx]);
-                    e = neg ? -(int64_t)mag - 1 : (int64_t)mag + 1;
-                    mag++;
-                }
-                act[i] = (uint16_t)(mag < ACT_MAX ? mag : ACT_MAX);
-                int64_t s = sp[a], v = s + tp + e;
-                if (v > MW_COEF_MAX || v < -MW_COEF_MAX) {
-                    if (!b->ref_guessed) {
-                        err = MW_ECORRUPT;
-                        break;
-                    }
-                    /* off only by the stand-in's error: keep it in range */
-                    v = v > 0 ? MW_COEF_MAX : -MW_COEF_MAX;
-                }
-                q[i] = (int32_t)v;
-                res[i] = (int32_t)(v - s);
-            }
-            /* A damaged packet is noticed here at the latest, not after
-             * decoding millions of zeros from nothing. */
-            if (rc.error)
-                err = MW_ECORRUPT;
-        }
+        int sign_fixed = sign_ctx(b->version, l, 0) == 3 ? 3 : -1;
+        /* Two passes over the node: the coder alone, in a loop of its
+         * own, then the spatial prediction, in a loop with no branch the
+         * data decides. */
+        if (prev >= 0)
+            err = read_residuals(&rc, &m, st, b->nvr, 1, beta[l], sign_fixed, tab->res[prev],
+                                 tab->act[prev], res, act);
+        else
+            err = read_residuals(&rc, &m, st, b->nvr, 0, 0, sign_fixed, NULL, NULL, res, act);
+        if (err == MW_OK)
+            err = add_spatial(st, b->nvr, b->ref_guessed, res, q);
         track_done(&tr, l, slot);
         if (err == MW_OK)
             err = sink(opaque, k, q);

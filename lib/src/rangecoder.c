@@ -45,8 +45,8 @@
 
 #define RC_TOP MW_RC_TOP
 #define PROB_BITS MW_RC_PROB_BITS
-#define FAST_SHIFT 7
-#define SLOW_SHIFT 9
+#define FAST_SHIFT MW_RC_FAST_SHIFT
+#define SLOW_SHIFT MW_RC_SLOW_SHIFT
 
 /* Adaptation shifts by count: low nibble fast, high nibble slow. Count n
  * (before the update) uses floor(log2(n + 2)), capped at the fixed rates;
@@ -83,6 +83,7 @@ void mw_bitmodel_init(mw_bitmodel *m)
 {
     m->fast = 1u << (PROB_BITS - 1);
     m->slow = 1u << (PROB_BITS - 1);
+    m->p0 = (1u << (PROB_BITS - 1)) | 1;
     m->slow_frac = 0;
     m->count = 0;
 }
@@ -269,52 +270,4 @@ void mw_rc_dec_init(mw_rc_dec *d, const uint8_t *buf, size_t size)
     d->error = 0;
     for (int i = 0; i < 4; i++)
         d->code = d->code << 8 | mw_rc_dec_byte(d);
-}
-
-/* On data no encoder wrote, code may reach range; every step below stays
- * defined and bounded then, it only decodes garbage. */
-
-static uint32_t dec_bypass16(mw_rc_dec *d, int nbits)
-{
-    d->range >>= nbits;
-    uint32_t v = d->code / d->range;
-    if (v >> nbits) /* only on data no encoder wrote */
-        v = (1u << nbits) - 1;
-    d->code -= v * d->range;
-    mw_rc_dec_normalize(d);
-    return v;
-}
-
-uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits)
-{
-    uint32_t v = 0;
-    if (nbits > 32)
-        nbits = 32;
-    while (nbits > 16) {
-        nbits -= 16;
-        v = v << 16 | dec_bypass16(d, 16);
-    }
-    if (nbits > 0)
-        v = v << nbits | dec_bypass16(d, nbits);
-    return v;
-}
-
-uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m)
-{
-    int k = 0;
-    while (k < MW_UINT_MAX_BITS && mw_rc_decode_bit(d, &m->length[k]))
-        k++;
-    if (k == 0)
-        return 0;
-    uint32_t v = 1;
-    int rest = k - 1;
-    unsigned node = 1;
-    for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++, rest--) {
-        int bit = mw_rc_decode_bit(d, &m->mantissa[k][node]);
-        node = node * 2 + (unsigned)bit;
-        v = v << 1 | (uint32_t)bit;
-    }
-    if (rest > 0)
-        v = v << rest | mw_rc_decode_bypass(d, rest);
-    return v;
 }

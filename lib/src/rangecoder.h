@@ -19,6 +19,7 @@
  * fresh model learn at rate 1/n before settling on its two fixed rates. */
 typedef struct mw_bitmodel {
     uint16_t fast, slow;
+    uint16_t p0;       /* ((fast + slow) >> 1) | 1, kept by mw_bitmodel_update */
     uint8_t slow_frac;
     uint8_t count;
 } mw_bitmodel;
@@ -63,8 +64,8 @@ typedef struct mw_rc_dec {
 
 void mw_rc_dec_init(mw_rc_dec *d, const uint8_t *buf, size_t size);
 static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m);
-uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits);
-uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
+static inline uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits);
+static inline uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
 
 /* Estimated cost in 1/256 bit of coding bit with model m, and the update
  * coding it would make (encoder decisions that simulate the coder): inline
@@ -79,6 +80,15 @@ void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value);
 
 #define MW_RC_TOP (1u << 24)
 #define MW_RC_PROB_BITS 16
+/* The fixed adaptation rates a model settles at (rangecoder.c). */
+#define MW_RC_FAST_SHIFT 7
+#define MW_RC_SLOW_SHIFT 9
+
+#if defined(__GNUC__)
+#define MW_RC_LIKELY(x) __builtin_expect(!!(x), 1)
+#else
+#define MW_RC_LIKELY(x) (x)
+#endif
 
 /* Adaptation shifts by count (rangecoder.c explains). */
 extern const uint8_t mw_rc_rate_shift[256];
@@ -86,7 +96,7 @@ extern const uint8_t mw_rc_rate_shift[256];
 /* P(0) in [1, 65535] out of 65536, whatever the model holds. */
 static inline uint32_t mw_bitmodel_p0(const mw_bitmodel *m)
 {
-    return (((uint32_t)m->fast + m->slow) >> 1) | 1;
+    return (uint32_t)m->p0 | 1; /* odd already, unless the model was zeroed */
 }
 
 /* Both estimates move toward the bit seen by a fraction of the distance,
@@ -94,20 +104,33 @@ static inline uint32_t mw_bitmodel_p0(const mw_bitmodel *m)
  * [1, 2^24 - 1] with its fraction) once there, and even a zeroed model
  * cannot overflow. mask is all ones for a 1 and zero for a 0: the bit is as
  * unpredictable as the data, so nothing here branches on it. */
-static inline void mw_bitmodel_update(mw_bitmodel *m, uint32_t mask)
+static inline void mw_bitmodel_adapt(mw_bitmodel *m, uint32_t mask, unsigned sf, unsigned ss)
 {
-    unsigned c = m->count;
-    unsigned sf = mw_rc_rate_shift[c] & 15, ss = mw_rc_rate_shift[c] >> 4;
     uint32_t f = m->fast;
     uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
     uint32_t f0 = f + (((1u << MW_RC_PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
     uint32_t s0 = s + (((1u << (MW_RC_PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
+    /* Both outcomes' next P(0), before the bit is known: the next decision
+     * of this model then waits for one select, not for more arithmetic. */
+    uint32_t p0 = ((f0 + (s0 >> 8)) >> 1) | 1, p1 = ((f1 + (s1 >> 8)) >> 1) | 1;
     f = f0 ^ ((f0 ^ f1) & mask);
     s = s0 ^ ((s0 ^ s1) & mask);
     m->fast = (uint16_t)f;
     m->slow = (uint16_t)(s >> 8);
     m->slow_frac = (uint8_t)s;
-    m->count = (uint8_t)(c + (c < 255));
+    m->p0 = (uint16_t)(p0 ^ ((p0 ^ p1) & mask));
+}
+
+static inline void mw_bitmodel_update(mw_bitmodel *m, uint32_t mask)
+{
+    unsigned c = m->count;
+    /* A settled model (most decisions): constant shifts. */
+    if (MW_RC_LIKELY(c == 255)) {
+        mw_bitmodel_adapt(m, mask, MW_RC_FAST_SHIFT, MW_RC_SLOW_SHIFT);
+        return;
+    }
+    mw_bitmodel_adapt(m, mask, mw_rc_rate_shift[c] & 15, mw_rc_rate_shift[c] >> 4);
+    m->count = (uint8_t)(c + 1);
 }
 
 static inline void mw_bitmodel_learn(mw_bitmodel *m, int bit)
@@ -160,6 +183,96 @@ static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m)
     return (int)(mask & 1);
 }
 
+/* On data no encoder wrote, code may reach range; every step below stays
+ * defined and bounded then, it only decodes garbage. */
+
+static inline uint32_t mw_rc_dec_bypass16(mw_rc_dec *d, int nbits)
+{
+    d->range >>= nbits;
+    uint32_t v = d->code / d->range;
+    if (v >> nbits) /* only on data no encoder wrote */
+        v = (1u << nbits) - 1;
+    d->code -= v * d->range;
+    mw_rc_dec_normalize(d);
+    return v;
+}
+
+static inline uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits)
+{
+    uint32_t v = 0;
+    if (nbits > 32)
+        nbits = 32;
+    while (nbits > 16) {
+        nbits -= 16;
+        v = v << 16 | mw_rc_dec_bypass16(d, 16);
+    }
+    if (nbits > 0)
+        v = v << nbits | mw_rc_dec_bypass16(d, nbits);
+    return v;
+}
+
+static inline uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m)
+{
+    int k = 0;
+    while (k < MW_UINT_MAX_BITS && mw_rc_decode_bit(d, &m->length[k]))
+        k++;
+    if (k == 0)
+        return 0;
+    uint32_t v = 1;
+    int rest = k - 1;
+    unsigned node = 1;
+    for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++, rest--) {
+        int bit = mw_rc_decode_bit(d, &m->mantissa[k][node]);
+        node = node * 2 + (unsigned)bit;
+        v = v << 1 | (uint32_t)bit;
+    }
+    if (rest > 0)
+        v = v << rest | mw_rc_decode_bypass(d, rest);
+    return v;
+}
+
+/* The same decision, for bits that are nearly always the same (zero
+ * flags): it branches on the bit, which the branch predictor then gets
+ * right, and adapts only the outcome taken, half the arithmetic of the
+ * branch-free form. The model ends as mw_rc_decode_bit leaves it. */
+static inline void mw_bitmodel_adapt_to(mw_bitmodel *m, int bit, unsigned sf, unsigned ss)
+{
+    uint32_t f = m->fast;
+    uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
+    if (bit) {
+        f -= f >> sf;
+        s -= s >> ss;
+    } else {
+        f += ((1u << MW_RC_PROB_BITS) - f) >> sf;
+        s += ((1u << (MW_RC_PROB_BITS + 8)) - s) >> ss;
+    }
+    m->fast = (uint16_t)f;
+    m->slow = (uint16_t)(s >> 8);
+    m->slow_frac = (uint8_t)s;
+    m->p0 = (uint16_t)(((f + (s >> 8)) >> 1) | 1);
+}
+
+static inline int mw_rc_decode_skewed_bit(mw_rc_dec *d, mw_bitmodel *m)
+{
+    uint32_t bound = (d->range >> MW_RC_PROB_BITS) * mw_bitmodel_p0(m);
+    int bit = d->code >= bound;
+    unsigned c = m->count;
+    if (bit) {
+        d->code -= bound;
+        d->range -= bound;
+    } else {
+        d->range = bound;
+    }
+    if (MW_RC_LIKELY(c == 255)) {
+        mw_bitmodel_adapt_to(m, bit, MW_RC_FAST_SHIFT, MW_RC_SLOW_SHIFT);
+    } else {
+        mw_bitmodel_adapt_to(m, bit, mw_rc_rate_shift[c] & 15, mw_rc_rate_shift[c] >> 4);
+        m->count = (uint8_t)(c + 1);
+    }
+    mw_rc_dec_normalize(d);
+    return bit;
+}
+
 /* The encoder's step: enc_shift_low is out of line (rare: once a byte). */
 void mw_rc_enc_shift_low(mw_rc_enc *e);
 
@@ -178,6 +291,28 @@ static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
     e->low += bound & mask;
     e->range = bound ^ ((bound ^ (e->range - bound)) & mask);
     mw_bitmodel_update(m, mask);
+    mw_rc_enc_normalize(e);
+}
+
+
+/* mw_rc_decode_skewed_bit's twin: the same as mw_rc_encode_bit, branching
+ * on the bit. */
+static inline void mw_rc_encode_skewed_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
+{
+    uint32_t bound = (e->range >> MW_RC_PROB_BITS) * mw_bitmodel_p0(m);
+    unsigned c = m->count;
+    if (bit) {
+        e->low += bound;
+        e->range -= bound;
+    } else {
+        e->range = bound;
+    }
+    if (MW_RC_LIKELY(c == 255)) {
+        mw_bitmodel_adapt_to(m, bit, MW_RC_FAST_SHIFT, MW_RC_SLOW_SHIFT);
+    } else {
+        mw_bitmodel_adapt_to(m, bit, mw_rc_rate_shift[c] & 15, mw_rc_rate_shift[c] >> 4);
+        m->count = (uint8_t)(c + 1);
+    }
     mw_rc_enc_normalize(e);
 }
 
