@@ -299,6 +299,27 @@ static size_t bytes_until(const pktlist *pk, uint64_t frames)
     return b;
 }
 
+/* The lowest rate, in bytes a second, at which the packets after the
+ * header arrive in time to play every frame at 25 frames a second from 1 s
+ * after the first of them (doc/bench.md's stall-free bandwidth; the
+ * header, the same for the streams compared, not counted). */
+static double stall_free_rate(const pktlist *pk)
+{
+    double worst = 0, bytes = 0;
+    uint64_t done = 0;
+    for (size_t i = 0; i < pk->n; i++) {
+        if (pk->meta[i].type == MW_PACKET_HEADER)
+            continue;
+        bytes += (double)pk->size[i];
+        if (pk->meta[i].frames_complete > done) {
+            double r = bytes / (1.0 + (double)done / 25.0);
+            worst = r > worst ? r : worst;
+            done = pk->meta[i].frames_complete;
+        }
+    }
+    return worst;
+}
+
 /* The number of wavelet levels: every depth decodes within the target and
  * says it in the header; a shallow transform completes early frames after
  * fewer bytes than the full one; and the setting is range-checked. */
@@ -591,10 +612,12 @@ static void test_levels_choice(void)
     s.segment_frames = 100;
     pktlist pk = {0};
     CHECK(encode_anim(&s, &cloth, &pk) == 0);
-    int seg[4];
-    CHECK(stream_levels(&pk, seg, 4) > 0);
-    for (int i = 0; i < 4; i++)
+    /* (the busy first 100 frames may be cut in two where they settle) */
+    int seg[8], nseg = 0;
+    CHECK(stream_levels(&pk, seg, 8) > 0);
+    for (int i = 0; i < 8 && seg[i]; i++, nseg++)
         CHECK(seg[i] >= 1 && seg[i] <= MW_LEVELS_DEFAULT);
+    CHECKF(nseg >= 4 && nseg <= 8, "%d segments", nseg);
 
     /* Corrupt levels: above the header's, or unlike the segment's. */
     size_t nodes = 0;
@@ -699,6 +722,25 @@ static void test_cuts(void)
     }
     pktlist_free(&cut);
     pktlist_free(&one);
+
+    /* Where the cut falls is chosen for streaming too: at a fine error as
+     * at a coarse one, the stream plays from a 1 s buffer at a rate well
+     * below the one-segment stream's (at rmse 1.5e-4 a cut at the first
+     * calm frame, 16, would stream at 0.95 of it). */
+    for (int i = 0; i < 2; i++) {
+        mw_encoder_default_settings(&s);
+        s.rmse = i ? 1.5e-4 : 5.5e-4;
+        CHECK(encode_anim(&s, &cloth, &cut) == 0);
+        s.levels = MW_LEVELS_DEFAULT;
+        CHECK(encode_anim(&s, &cloth, &one) == 0);
+        double rc = stall_free_rate(&cut), ro = stall_free_rate(&one);
+        printf("cloth rmse %g: stall-free %.1f kbit/s cut at %lld, %.1f one segment\n", s.rmse,
+               rc * 8e-3, (long long)segment_start(&cut, 1), ro * 8e-3);
+        CHECKF(rc < 0.85 * ro, "rmse %g: stall-free %.0f B/s cut, %.0f whole", s.rmse, rc, ro);
+        CHECK(pktlist_bytes(&cut, 1) < pktlist_bytes(&one, 1));
+        pktlist_free(&cut);
+        pktlist_free(&one);
+    }
     free(out);
 
     const char *dir = check_data_dir();

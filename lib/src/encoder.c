@@ -1227,7 +1227,45 @@ typedef struct miniature {
     uint32_t *pos;   /* m traversal positions of the full mesh */
     uint32_t *tris;  /* nt triangles over 0 .. m - 1 */
     float *frame;    /* 3m, scratch */
+    int64_t topo_bytes; /* of its header's topology */
 } miniature;
+
+/* What a viewer receives of a miniature's stream, in time order: after each
+ * packet, the bytes so far (not the header's topology, which the cut does
+ * not change and a second part does not repeat) and the frames then
+ * complete. */
+typedef struct mini_schedule {
+    size_t n, cap;
+    int64_t *end;
+    uint64_t *complete;
+} mini_schedule;
+
+static void schedule_free(mini_schedule *sc)
+{
+    free(sc->end);
+    free(sc->complete);
+    memset(sc, 0, sizeof(*sc));
+}
+
+static int schedule_add(mini_schedule *sc, int64_t end, uint64_t complete)
+{
+    if (sc->n == sc->cap) {
+        size_t cap = sc->cap ? 2 * sc->cap : 64;
+        int64_t *ne = realloc(sc->end, cap * sizeof(*ne));
+        if (ne)
+            sc->end = ne;
+        uint64_t *nc = realloc(sc->complete, cap * sizeof(*nc));
+        if (nc)
+            sc->complete = nc;
+        if (!ne || !nc)
+            return MW_ENOMEM;
+        sc->cap = cap;
+    }
+    sc->end[sc->n] = end;
+    sc->complete[sc->n] = complete;
+    sc->n++;
+    return MW_OK;
+}
 
 static void miniature_free(miniature *mi)
 {
@@ -1274,13 +1312,27 @@ static int miniature_build(const mw_encoder *e, miniature *mi)
         }
     }
     free(sub);
+    mw_bytes topo;
+    mw_bytes_init(&topo);
+    int err = mw_topology_write(&topo, mi->m, mi->tris, mi->nt);
+    mi->topo_bytes = (int64_t)topo.size;
+    mw_bytes_free(&topo);
+    if (err < 0 || topo.error) {
+        miniature_free(mi);
+        return MW_ENOMEM;
+    }
     return MW_OK;
 }
 
 /* Bytes of the miniature of buffered frames [f0, f0 + n) coded with levels
- * at rmse (relative to the miniature's own box); -1 when it cannot say. */
+ * at rmse (relative to the miniature's own box; miniature_target), not
+ * counting the header's topology, and its schedule into sched unless NULL;
+ * -1 when it cannot say. The quickest quantiser, one step throughout,
+ * unless along_time: the depths differ by more than the steps change, but
+ * how early the stream is heavy depends on the steps along time. */
 static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
-                               double rmse, uint32_t levels)
+                               double rmse, uint32_t levels, int along_time,
+                               mini_schedule *sched)
 {
     mw_encoder_settings ms = e->s;
     ms.levels = levels;
@@ -1288,9 +1340,8 @@ static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, 
     ms.total_frames = n;
     ms.rmse = rmse;
     ms.order = MW_ORDER_TIME; /* every order then picks alike, and so quantises alike */
-    /* The quickest quantiser: the depths differ by more than it changes. */
     ms.effort = 0;
-    ms.uniform_steps = 1;
+    ms.uniform_steps = along_time ? e->s.uniform_steps : 1;
     mw_encoder *me = NULL;
     if (mw_encoder_open(&me, &ms, mi->m, mi->tris, mi->nt) < 0)
         return -1;
@@ -1305,22 +1356,21 @@ static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, 
     if (err == MW_OK)
         err = mw_encoder_finish(me);
     mw_packet pk;
-    while (err == MW_OK && (err = mw_encoder_get_packet(me, &pk)) == MW_OK)
+    while (err == MW_OK && (err = mw_encoder_get_packet(me, &pk)) == MW_OK) {
         bytes += (int64_t)pk.size;
+        if (sched && pk.type != MW_PACKET_END)
+            err = schedule_add(sched, bytes - mi->topo_bytes, pk.frames_complete);
+    }
     mw_encoder_close(&me);
-    return err == MW_EEOF ? bytes : -1;
+    return err == MW_EEOF ? bytes - mi->topo_bytes : -1;
 }
 
-/* The fewest bytes of frames [f0, f0 + n) at an RMS vertex error of
- * abs_err over the levels the setting allows, into *bytes, with those
- * levels into *levels; 0 levels when the miniature cannot say. */
-static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
-                           double abs_err, int64_t *bytes, uint32_t *levels)
+/* The miniature's target for frames [f0, f0 + n) at an RMS vertex error
+ * of abs_err: relative to its own box over those frames; 0 when nothing
+ * moves or has extent, and there is nothing to compare. */
+static double miniature_target(const mw_encoder *e, const miniature *mi, uint32_t f0, uint32_t n,
+                               double abs_err)
 {
-    int64_t b[MW_MAX_LEVELS + 1], best = -1;
-    *levels = 0;
-    *bytes = -1;
-    /* The miniature's target is relative to its own box over these frames. */
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t f = f0; f < f0 + n; f++)
         for (uint32_t j = 0; j < mi->m; j++)
@@ -1332,20 +1382,45 @@ static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint
     double d2 = 0;
     for (int a = 0; a < 3; a++)
         d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
-    if (!(d2 > 0) || !(abs_err / sqrt(d2) < 0.5))
-        return; /* nothing moves or has extent: nothing to compare */
-    for (uint32_t l = 1; l <= e->s.levels; l++) {
-        if ((b[l] = miniature_bytes(e, mi, f0, n, abs_err / sqrt(d2), l)) < 0)
-            return;
+    return d2 > 0 && abs_err / sqrt(d2) < 0.5 ? abs_err / sqrt(d2) : 0.0;
+}
+
+/* The fewest bytes of frames [f0, f0 + n) at an RMS vertex error of
+ * abs_err over the levels the setting allows, into *bytes, with those
+ * levels into *levels (0 when the miniature cannot say) and their
+ * schedule into sched unless NULL. */
+static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
+                           double abs_err, int along_time, int64_t *bytes, uint32_t *levels,
+                           mini_schedule *sched)
+{
+    int64_t b[MW_MAX_LEVELS + 1], best = -1;
+    mini_schedule sc[MW_MAX_LEVELS + 1];
+    memset(sc, 0, sizeof(sc));
+    *levels = 0;
+    *bytes = -1;
+    double rel = miniature_target(e, mi, f0, n, abs_err);
+    if (rel <= 0)
+        return;
+    uint32_t l;
+    for (l = 1; l <= e->s.levels; l++) {
+        b[l] = miniature_bytes(e, mi, f0, n, rel, l, along_time, sched ? &sc[l] : NULL);
+        if (b[l] < 0)
+            break;
         if (best < 0 || b[l] < best)
             best = b[l];
     }
-    for (uint32_t l = 1; l <= e->s.levels; l++)
-        if ((double)b[l] <= (double)best * (1 + LEVELS_TIE)) {
-            *levels = l;
-            *bytes = b[l];
-            return;
+    for (uint32_t k = 1; l > e->s.levels && k <= e->s.levels; k++)
+        if ((double)b[k] <= (double)best * (1 + LEVELS_TIE)) {
+            *levels = k;
+            *bytes = b[k];
+            if (sched) {
+                *sched = sc[k];
+                memset(&sc[k], 0, sizeof(sc[k]));
+            }
+            break;
         }
+    for (uint32_t k = 1; k <= e->s.levels; k++)
+        schedule_free(&sc[k]);
 }
 
 /* Picks the levels of the segment's n buffered frames into *levels (the
@@ -1360,7 +1435,7 @@ static int choose_levels(mw_encoder *e, uint32_t n, uint32_t *levels)
         return MW_ENOMEM;
     int64_t bytes;
     uint32_t best;
-    miniature_best(e, &mi, 0, n, segment_target(e), &bytes, &best);
+    miniature_best(e, &mi, 0, n, segment_target(e), 0, &bytes, &best, NULL);
     if (best)
         *levels = best;
     miniature_free(&mi);
@@ -1373,20 +1448,69 @@ static int choose_levels(mw_encoder *e, uint32_t n, uint32_t *levels)
  * segments: the busy start alone, at a coarser error and its own levels,
  * and the calm rest, at a finer one, which is cheap there. The cloth cut
  * by hand at frame 32, half the squared error on each side: 12% smaller
- * at the same overall error (doc/results.md). A cut is considered where
- * the rest of the segment moves, on average per frame, at most 1/CUT_CALM
- * of what its start does; it is measured on the miniature with the
- * squared error shared as in cut_shares, and kept if it promises CUT_GAIN.
- * The total squared error stays the segment's: the overall error is what
- * the setting asks.
+ * at the same overall error (doc/results.md). A cut is considered at the
+ * first of CUT_MIN, 2 CUT_MIN, 4 CUT_MIN ... frames where the rest of the
+ * segment moves, on average per frame, at most 1/CUT_CALM of what its
+ * start does, and at twice that; each is measured on the miniature with
+ * the squared error shared as in cut_shares, and is a candidate if it
+ * promises CUT_GAIN. The total squared error stays the segment's: the
+ * overall error is what the setting asks.
+ *
+ * Which candidate, or the whole, is then a matter of streaming as well as
+ * of size: the first frames of a segment wait for nodes that reach well
+ * past them, so where a cut falls decides how early the stream is heavy.
+ * Of the choices within CUT_STREAM_BAND of the smallest, the one whose
+ * miniature plays in time order at the lowest rate without a wait, after
+ * STREAM_STARTUP seconds of buffering, wins. On the cloth at rmse 1.5e-4
+ * the cut at 32 is both 3% smaller and 17% easier to stream than at 16;
+ * at 5.5e-4, 16 streams 11% easier at 2.5% more bytes (doc/codec.md).
  */
 #define CUT_CALM 16
 #define CUT_GAIN 0.03
 #define CUT_MIN 16
+#define CUT_STREAM_BAND 0.05
+#define STREAM_STARTUP 1.0
 static const double cut_shares[] = {0.3, 0.5, 0.7};
+#define NSHARES (sizeof(cut_shares) / sizeof(cut_shares[0]))
+
+/* The lowest rate, in bytes a second, at which a viewer receiving part a
+ * and then part b (frames from offset on; NULL: none) plays them at fps,
+ * starting STREAM_STARTUP seconds after the first byte, without a wait:
+ * frame k is due at STREAM_STARTUP + k / fps. */
+static double stall_free_rate(const mini_schedule *a, const mini_schedule *b, uint32_t offset,
+                              double fps)
+{
+    double worst = 0;
+    uint64_t done = 0; /* frames complete so far */
+    for (int part = 0; part < 2; part++) {
+        const mini_schedule *sc = part ? b : a;
+        if (!sc || !sc->n)
+            continue;
+        int64_t base = part && a->n ? a->end[a->n - 1] : 0;
+        uint64_t first = part ? offset : 0;
+        for (size_t i = 0; i < sc->n; i++) {
+            uint64_t c = first + sc->complete[i];
+            if (c <= done)
+                continue;
+            /* frames done .. c - 1 complete here; the first of them is due first */
+            double r = (double)(base + sc->end[i]) / (STREAM_STARTUP + (double)done / fps);
+            worst = r > worst ? r : worst;
+            done = c;
+        }
+    }
+    return worst;
+}
+
+typedef struct cut_choice {
+    int64_t bytes;     /* the miniature's */
+    double rate;       /* its stall-free rate */
+    uint32_t cut;      /* 0: the whole */
+    double scale_a, scale_b;
+    uint32_t levels[2];
+} cut_choice;
 
 /* A cut of the n buffered frames into *cut (0: none) with the error
- * scales of the two parts. */
+ * scales and levels of the two parts. */
 static int choose_cut(mw_encoder *e, uint32_t n, uint32_t *cut, double *scale_a,
                       double *scale_b, uint32_t levels[2])
 {
@@ -1427,28 +1551,65 @@ static int choose_cut(mw_encoder *e, uint32_t n, uint32_t *cut, double *scale_a,
         miniature_free(&mi);
         return MW_OK;
     }
-    double want = segment_target(e);
+    double want = segment_target(e), fps = (double)e->s.fps_num / e->s.fps_den;
+    cut_choice opt[1 + 2 * NSHARES];
+    size_t nopt = 0;
+    mini_schedule sw = {0};
     int64_t whole;
     uint32_t lw;
-    miniature_best(e, &mi, 0, n, want, &whole, &lw);
+    miniature_best(e, &mi, 0, n, want, 1, &whole, &lw, &sw);
     levels[0] = lw; /* measured: no need to measure again */
-    int64_t best = whole;
-    for (size_t i = 0; i < sizeof(cut_shares) / sizeof(cut_shares[0]) && whole > 0; i++) {
-        double sa = sqrt(cut_shares[i] * n / c), sb = sqrt((1 - cut_shares[i]) * n / (n - c));
-        int64_t ba, bb;
-        uint32_t la, lb;
-        miniature_best(e, &mi, 0, c, want * sa, &ba, &la);
-        miniature_best(e, &mi, c, n - c, want * sb, &bb, &lb);
-        if (la && lb && ba + bb < best && (double)(ba + bb) < (double)whole * (1 - CUT_GAIN)) {
-            best = ba + bb;
-            *cut = c;
-            *scale_a = sa;
-            *scale_b = sb;
-            levels[0] = la;
-            levels[1] = lb;
+    if (whole > 0)
+        opt[nopt++] = (cut_choice){whole, stall_free_rate(&sw, NULL, 0, fps), 0, 1.0, 1.0, {lw, 0}};
+    schedule_free(&sw);
+    for (uint32_t cand = c; nopt && cand <= 2 * c && cand <= n / 2; cand *= 2) {
+        /* Each part's levels are measured at the middle share, and kept at
+         * the others: the error moves them less than the frames do. */
+        uint32_t la = 0, lb = 0;
+        for (size_t k = 0; k < NSHARES; k++) {
+            size_t i = (k + NSHARES / 2) % NSHARES; /* the middle share first */
+            double sa = sqrt(cut_shares[i] * n / cand), sb = sqrt((1 - cut_shares[i]) * n / (n - cand));
+            mini_schedule pa = {0}, pb = {0};
+            int64_t ba = -1, bb = -1;
+            if (k == 0) {
+                miniature_best(e, &mi, 0, cand, want * sa, 1, &ba, &la, &pa);
+                miniature_best(e, &mi, cand, n - cand, want * sb, 1, &bb, &lb, &pb);
+            } else if (la && lb) {
+                double ra = miniature_target(e, &mi, 0, cand, want * sa);
+                double rb = miniature_target(e, &mi, cand, n - cand, want * sb);
+                if (ra > 0 && rb > 0) {
+                    ba = miniature_bytes(e, &mi, 0, cand, ra, la, 1, &pa);
+                    bb = miniature_bytes(e, &mi, cand, n - cand, rb, lb, 1, &pb);
+                }
+            }
+            if (la && lb && ba >= 0 && bb >= 0 && (double)(ba + bb) < (double)whole * (1 - CUT_GAIN))
+                opt[nopt++] = (cut_choice){ba + bb, stall_free_rate(&pa, &pb, cand, fps), cand,
+                                           sa, sb, {la, lb}};
+            schedule_free(&pa);
+            schedule_free(&pb);
         }
     }
     miniature_free(&mi);
+    if (nopt < 2)
+        return MW_OK;
+    int64_t smallest = opt[0].bytes;
+    for (size_t i = 1; i < nopt; i++)
+        smallest = opt[i].bytes < smallest ? opt[i].bytes : smallest;
+    const cut_choice *pick = NULL;
+    for (size_t i = 0; i < nopt; i++) {
+        const cut_choice *o = &opt[i];
+        if ((double)o->bytes > (double)smallest * (1 + CUT_STREAM_BAND))
+            continue;
+        if (!pick || o->rate < pick->rate || (o->rate == pick->rate && o->bytes < pick->bytes))
+            pick = o;
+    }
+    if (pick->cut) {
+        *cut = pick->cut;
+        *scale_a = pick->scale_a;
+        *scale_b = pick->scale_b;
+        levels[0] = pick->levels[0];
+        levels[1] = pick->levels[1];
+    }
     return MW_OK;
 }
 

@@ -392,7 +392,7 @@ static void usage(FILE *f)
 "  --json FILE           write every figure as JSON (tools/bench/plot_rd.py plots it)\n"
 "  --codecs LIST         a subset of meshwave,meshwave-effort1,paper,zstd,meshopt,draco,zfp\n"
 "  --rmse LIST           meshwave default-profile sweep (default\n"
-"                        1e-3,7e-4,6e-4,5.5e-4,5e-4,4e-4,3e-4,2.5e-4,2e-4,1.5e-4,1.2e-4,1e-4,7e-5,5e-5,3e-5,2e-5,1e-5)\n"
+"                        1e-3,7e-4,6e-4,5.5e-4,5e-4,4e-4,3e-4,2.5e-4,2e-4,1.8e-4,1.5e-4,1.2e-4,1e-4,7e-5,5e-5,3e-5,2e-5,1e-5)\n"
 "  --keep LIST           meshwave paper-profile sweep (default 0.1,0.01)\n"
 "  --q LIST              meshopt quantisation bits (default 8..16)\n"
 "  --draco-q LIST        Draco quantisation bits (default 8..16)\n"
@@ -684,8 +684,8 @@ int main(int argc, char **argv)
     o.cloth_frames = 400;
     o.wave_vertices = 100000;
     o.wave_frames = 200;
-    static const double d_rmse[] = { 1e-3, 7e-4, 6e-4, 5.5e-4, 5e-4, 4e-4, 3e-4, 2.5e-4, 2e-4, 1.5e-4,
-                                     1.2e-4, 1e-4, 7e-5, 5e-5, 3e-5, 2e-5, 1e-5 };
+    static const double d_rmse[] = { 1e-3, 7e-4, 6e-4, 5.5e-4, 5e-4, 4e-4, 3e-4, 2.5e-4, 2e-4,
+                                     1.8e-4, 1.5e-4, 1.2e-4, 1e-4, 7e-5, 5e-5, 3e-5, 2e-5, 1e-5 };
     static const double d_keep[] = { 0.1, 0.01 };
     static const double d_tol[] = { 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5 };
     int set_rmse = 0, set_keep = 0, set_q = 0, set_dq = 0, set_tol = 0, set_runs = 0, set_zl = 0;
