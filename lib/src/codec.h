@@ -198,6 +198,14 @@ typedef struct mw_coefblock {
                               packet, 3 * nvr values over the packet's vertices, or NULL */
     int ref_guessed;       /* ref is a stand-in for a lost one: values out of range
                               are clamped, not corrupt */
+    /* Reading only, both optional: ref's spatial residuals over this vertex
+     * range (the coder would otherwise compute them from ref), and where to
+     * put those of the block's last level-0 node (or zeros if it is zero),
+     * written before the sink receives that node. A chained packet's
+     * reference is the previous packet's last level-0 node: kept with it,
+     * they spare the next packet one node of spatial prediction. */
+    const int32_t *ref_res;
+    int32_t *last0_res;
 } mw_coefblock;
 
 int mw_coef_write(mw_bytes *w, mw_profile profile, const mw_topology *t, mw_coeftables *tab,

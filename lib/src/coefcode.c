@@ -607,7 +607,10 @@ static void track_seed_ref(level_track *tr, const stencils *st, const mw_coefblo
     if (!node_any(b->ref, (size_t)b->nvr * 3))
         return; /* a zero reference predicts as no reference but counts as one */
     int slot = tr->free_list[--tr->nfree];
-    spatial_residuals(st, b->ref, b->nvr, tr->tab->res[slot]);
+    if (b->ref_res && !b->ref_guessed)
+        memcpy(tr->tab->res[slot], b->ref_res, (size_t)b->nvr * 3 * sizeof(*b->ref_res));
+    else
+        spatial_residuals(st, b->ref, b->nvr, tr->tab->res[slot]);
     memset(tr->tab->act[slot], 0, (size_t)b->nvr * 3 * sizeof(*tr->tab->act[slot]));
     tr->cur[0] = slot;
 }
@@ -811,6 +814,10 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
     level_track tr;
     track_init(&tr, tab);
     track_seed_ref(&tr, st, b);
+    uint32_t last0 = UINT32_MAX;
+    for (uint32_t k = 0; b->last0_res && k < b->count; k++)
+        if (level_of(b, k) == 0)
+            last0 = k;
     int err = MW_OK;
     for (uint32_t k = 0; k < b->count && err == MW_OK; k++) {
         int l = level_of(b, k), prev, had;
@@ -818,6 +825,8 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
         int slot = track_begin(&tr, l, any, &prev, &had);
         if (slot < 0) {
             track_done(&tr, l, slot);
+            if (k == last0)
+                memset(b->last0_res, 0, per * sizeof(*b->last0_res));
             err = sink(opaque, k, NULL);
             continue;
         }
@@ -838,6 +847,8 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
             err = read_residuals(&rc, &m, st, b->nvr, 0, 0, sign_fixed, NULL, NULL, res, act);
         if (err == MW_OK)
             err = add_spatial(st, b->nvr, b->ref_guessed, res, q);
+        if (err == MW_OK && k == last0)
+            memcpy(b->last0_res, res, per * sizeof(*res));
         track_done(&tr, l, slot);
         if (err == MW_OK)
             err = sink(opaque, k, q);

@@ -79,6 +79,11 @@ typedef struct ref_slot {
     int32_t *q;           /* nch values, traversal order */
     uint8_t *mask;        /* vertex positions held */
     double step;          /* Δ of the packet it came in (steps can vary along time) */
+    /* The node's spatial residuals over the last range stored, [res_r0,
+     * res_r0 + res_nvr) (res_nvr 0: none), as the packet's coder left them:
+     * the next packet over that range starts from them (mw_coefblock). */
+    int32_t *res;
+    uint32_t res_r0, res_nvr;
 } ref_slot;
 
 /* Chained packets whose reference has not arrived (yet): kept whole, up to
@@ -140,6 +145,7 @@ struct mw_decoder {
     unsigned npending;
     size_t pending_bytes;
     int32_t *stand_in;    /* nch values: a lost reference's stand-in */
+    int32_t *last0_res;   /* nch values: the coder's residuals of a packet's last level-0 node */
 };
 
 void mw_decoder_default_settings(mw_decoder_settings *s)
@@ -283,11 +289,16 @@ static void free_chain_state(mw_decoder *d)
     for (unsigned i = 0; i < REF_SLOTS; i++) {
         free(d->refs[i].q);
         free(d->refs[i].mask);
+        free(d->refs[i].res);
         d->refs[i].q = NULL;
         d->refs[i].mask = NULL;
+        d->refs[i].res = NULL;
+        d->refs[i].res_nvr = 0;
     }
     free(d->stand_in);
     d->stand_in = NULL;
+    free(d->last0_res);
+    d->last0_res = NULL;
 }
 
 static void drop_header(mw_decoder *d)
@@ -684,9 +695,10 @@ static ref_slot *ref_find(mw_decoder *d, uint32_t seg, uint32_t node, uint32_t r
 }
 
 /* Keeps node's values over [r0, r0 + nvr) (NULL: zeros) as a reference,
- * in its slot or in the one stored least recently. */
-static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *q, uint32_t r0,
-                     uint32_t nvr, double step)
+ * in its slot or in the one stored least recently, with their spatial
+ * residuals res over that range unless NULL. */
+static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *q,
+                     const int32_t *res, uint32_t r0, uint32_t nvr, double step)
 {
     ref_slot *s = NULL, *old = NULL;
     for (unsigned i = 0; i < REF_SLOTS && !s; i++) {
@@ -713,6 +725,7 @@ static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *
         s->used = 1;
         s->seg = seg;
         s->node = node;
+        s->res_nvr = 0;
     }
     s->stamp = ++d->ref_stamp;
     s->step = step;
@@ -722,6 +735,12 @@ static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *
         memset(s->q + (size_t)r0 * 3, 0, (size_t)nvr * 3 * sizeof(*q));
     uint32_t dummy = 0;
     mark_received(s->mask, &dummy, r0, r0 + nvr);
+    s->res_nvr = 0;
+    if (res && (s->res || (s->res = malloc(d->nch * sizeof(*s->res))))) {
+        memcpy(s->res + (size_t)r0 * 3, res, (size_t)nvr * 3 * sizeof(*res));
+        s->res_r0 = r0;
+        s->res_nvr = nvr;
+    }
     return MW_OK;
 }
 
@@ -731,6 +750,7 @@ typedef struct node_sink {
     dseg *g;
     const mw_packet_head *p;
     uint32_t keep_ref;    /* k of the node to keep as a reference, or MW_NO_NODE */
+    const int32_t *keep_res; /* its spatial residuals (mw_coefblock.last0_res), or NULL */
 } node_sink;
 
 static int store_node(void *opaque, uint32_t k, const int32_t *q)
@@ -743,7 +763,7 @@ static int store_node(void *opaque, uint32_t k, const int32_t *q)
     uint32_t i = p->node_first + k;
     /* Kept even when output has passed the node: the chain goes on. */
     if (k == ns->keep_ref) {
-        int err = ref_store(d, g->index, i, q, p->vtx_first, p->vtx_count, p->step);
+        int err = ref_store(d, g->index, i, q, ns->keep_res, p->vtx_first, p->vtx_count, p->step);
         if (err < 0)
             return err;
     }
@@ -815,7 +835,7 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p, int conce
     for (uint32_t k = 0; chaining && k < p->node_count; k++)
         if (L->nodes[p->node_first + k].level == 0)
             last0 = k;
-    const int32_t *ref = NULL;
+    const int32_t *ref = NULL, *ref_res = NULL;
     int guessed = 0;
     if (p->flags & MW_NODES_CHAINED) {
         uint32_t want = L->prev0[p->node_first];
@@ -827,6 +847,8 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p, int conce
             return WAIT_FOR_REF;
         if (rs) {
             ref = rs->q + (size_t)p->vtx_first * 3;
+            if (rs->res_nvr && rs->res_r0 == p->vtx_first && rs->res_nvr == p->vtx_count)
+                ref_res = rs->res + (size_t)p->vtx_first * 3;
         } else if (stand) {
             ref = stand;
             guessed = 1;
@@ -851,10 +873,16 @@ static int take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p, int conce
         return MW_ENOMEM;
     for (uint32_t k = 0; k < p->node_count; k++)
         level[k] = (uint8_t)L->nodes[p->node_first + k].level;
+    /* A reference's residuals are worth keeping with it only in the
+     * default profile (the paper's Huffman coder has no prediction). */
+    int32_t *keep_res = NULL;
+    if (chaining && last0 != MW_NO_NODE &&
+        (d->last0_res || (d->last0_res = malloc(d->nch * sizeof(*d->last0_res)))))
+        keep_res = d->last0_res;
     mw_coefblock blk = {.level = level, .count = p->node_count, .r0 = p->vtx_first,
                         .nvr = p->vtx_count, .version = d->h.version, .ref = ref,
-                        .ref_guessed = guessed};
-    node_sink ns = {d, g, p, last0};
+                        .ref_guessed = guessed, .ref_res = ref_res, .last0_res = keep_res};
+    node_sink ns = {d, g, p, last0, keep_res};
     int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk,
                            store_node, &ns);
     free(level);
