@@ -88,6 +88,66 @@ static void test_rc_skewed(void)
     free(bits);
 }
 
+/* The branching twins of a decision (mw_rc_encode_skewed_bit and
+ * mw_rc_decode_skewed_bit, for zero flags) against the branch-free forms:
+ * the same bytes, the same bits, the same model after every decision, from
+ * a fresh model, a settled one and a zeroed one, mixed at random. */
+static void test_rc_skewed_twins(void)
+{
+    static const double ps[] = { 0.5, 0.05, 0.001, 0.97 };
+    enum { N = 20000 };
+    for (size_t t = 0; t < sizeof ps / sizeof ps[0]; t++)
+        for (int start = 0; start < 3; start++) {
+            mw_bitmodel m0, m1;
+            mw_bitmodel_init(&m0);
+            if (start == 1)
+                for (int i = 0; i < 300; i++)
+                    mw_bitmodel_learn(&m0, i % 7 == 0);
+            if (start == 2)
+                memset(&m0, 0, sizeof(m0));
+            const mw_bitmodel init = m0;
+            m1 = m0;
+            mw_rc_enc a, b;
+            mw_rc_enc_init(&a);
+            mw_rc_enc_init(&b);
+            uint8_t *bits = malloc(N), *use_twin = malloc(N);
+            CHECK(bits && use_twin);
+            if (!bits || !use_twin)
+                return;
+            rng_state = 500 + t * 3 + (uint64_t)start;
+            int same_model = 1;
+            for (int i = 0; i < N; i++) {
+                bits[i] = rng_unit() < ps[t];
+                use_twin[i] = rng_unit() < 0.7;
+                mw_rc_encode_bit(&a, &m0, bits[i]);
+                if (use_twin[i])
+                    mw_rc_encode_skewed_bit(&b, &m1, bits[i]);
+                else
+                    mw_rc_encode_bit(&b, &m1, bits[i]);
+                same_model &= memcmp(&m0, &m1, sizeof(m0)) == 0;
+            }
+            CHECK(mw_rc_enc_finish(&a) == 0 && mw_rc_enc_finish(&b) == 0);
+            CHECKF(same_model && a.size == b.size && memcmp(a.buf, b.buf, a.size) == 0,
+                   "p(1) %g, start %d: twin encoders differ (%zu, %zu bytes)", ps[t], start, a.size,
+                   b.size);
+            mw_rc_dec d;
+            mw_rc_dec_init(&d, a.buf, a.size);
+            m0 = m1 = init;
+            int bad = 0;
+            for (int i = 0; i < N; i++) {
+                int bit = use_twin[i] ? mw_rc_decode_skewed_bit(&d, &m1) : mw_rc_decode_bit(&d, &m1);
+                mw_bitmodel_learn(&m0, bits[i]);
+                bad += bit != bits[i] || memcmp(&m0, &m1, sizeof(m0)) != 0;
+            }
+            CHECKF(bad == 0 && !d.error && d.buf == d.end, "p(1) %g, start %d: %d wrong", ps[t],
+                   start, bad);
+            mw_rc_enc_free(&a);
+            mw_rc_enc_free(&b);
+            free(bits);
+            free(use_twin);
+        }
+}
+
 /* Coded size against the empirical entropy n H(k / n) of the very bits coded:
  * no order-0 model, adaptive or told p in advance, does better on average. */
 static double rc_excess(double p1, int n, uint64_t seed)
@@ -1071,6 +1131,7 @@ static void test_huff_hostile(void)
 int main(void)
 {
     test_rc_skewed();
+    test_rc_skewed_twins();
     test_rc_efficiency();
     test_rc_mixed();
     test_rc_uint_range();

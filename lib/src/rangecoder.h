@@ -110,8 +110,8 @@ static inline void mw_bitmodel_adapt(mw_bitmodel *m, uint32_t mask, unsigned sf,
     uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
     uint32_t f0 = f + (((1u << MW_RC_PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
     uint32_t s0 = s + (((1u << (MW_RC_PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
-    /* Both outcomes' next P(0), before the bit is known: the next decision
-     * of this model then waits for one select, not for more arithmetic. */
+    /* Both outcomes' next P(0), computed before the bit is known, so that
+     * the bit only selects (and a decision reads its P(0) in one load). */
     uint32_t p0 = ((f0 + (s0 >> 8)) >> 1) | 1, p1 = ((f1 + (s1 >> 8)) >> 1) | 1;
     f = f0 ^ ((f0 ^ f1) & mask);
     s = s0 ^ ((s0 ^ s1) & mask);
