@@ -146,6 +146,41 @@ static void test_rc_skewed_twins(void)
             free(bits);
             free(use_twin);
         }
+    /* Integers, of steady and of varying bit lengths: mw_rc_decode_uint
+     * and its twin for steady lengths read the same values, models alike. */
+    for (int varying = 0; varying < 2; varying++) {
+        mw_uintmodel *mu = malloc(3 * sizeof(*mu));
+        uint32_t *vals = malloc(N * sizeof(*vals));
+        CHECK(mu && vals);
+        if (!mu || !vals)
+            return;
+        mw_uintmodel_init(&mu[0]);
+        mw_rc_enc e;
+        mw_rc_enc_init(&e);
+        rng_state = 900 + (uint64_t)varying;
+        for (int i = 0; i < N; i++) {
+            int bits = varying ? (int)(rng() % 33) : 9;
+            vals[i] = bits == 0 ? 0 : (uint32_t)(rng() >> (64 - bits));
+            mw_rc_encode_uint(&e, &mu[0], vals[i]);
+        }
+        CHECK(mw_rc_enc_finish(&e) == 0);
+        mw_uintmodel_init(&mu[1]);
+        mw_uintmodel_init(&mu[2]);
+        mw_rc_dec d;
+        mw_rc_dec_init(&d, e.buf, e.size);
+        mw_rc_dec d2 = d;
+        int bad = 0;
+        for (int i = 0; i < N; i++) {
+            uint32_t v = i % 3 ? mw_rc_decode_skewed_uint(&d, &mu[1]) : mw_rc_decode_uint(&d, &mu[1]);
+            uint32_t w = mw_rc_decode_uint(&d2, &mu[2]);
+            bad += v != vals[i] || w != vals[i];
+        }
+        CHECKF(bad == 0 && memcmp(&mu[1], &mu[2], sizeof(mu[1])) == 0 && !d.error && d.buf == d.end,
+               "integers (varying lengths %d): %d wrong", varying, bad);
+        mw_rc_enc_free(&e);
+        free(mu);
+        free(vals);
+    }
 }
 
 /* Coded size against the empirical entropy n H(k / n) of the very bits coded:

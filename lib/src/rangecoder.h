@@ -211,26 +211,6 @@ static inline uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits)
     return v;
 }
 
-static inline uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m)
-{
-    int k = 0;
-    while (k < MW_UINT_MAX_BITS && mw_rc_decode_bit(d, &m->length[k]))
-        k++;
-    if (k == 0)
-        return 0;
-    uint32_t v = 1;
-    int rest = k - 1;
-    unsigned node = 1;
-    for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++, rest--) {
-        int bit = mw_rc_decode_bit(d, &m->mantissa[k][node]);
-        node = node * 2 + (unsigned)bit;
-        v = v << 1 | (uint32_t)bit;
-    }
-    if (rest > 0)
-        v = v << rest | mw_rc_decode_bypass(d, rest);
-    return v;
-}
-
 /* The same decision, for bits that are nearly always the same (zero
  * flags): it branches on the bit, which the branch predictor then gets
  * right, and adapts only the outcome taken, half the arithmetic of the
@@ -271,6 +251,41 @@ static inline int mw_rc_decode_skewed_bit(mw_rc_dec *d, mw_bitmodel *m)
     }
     mw_rc_dec_normalize(d);
     return bit;
+}
+
+/* An unsigned integer (mw_rc_encode_uint). With skewed_length, the
+ * length's unary bits are decoded by the branching twin: for values whose
+ * bit length hardly varies (a mesh's index deltas) each of those bits is
+ * nearly always the same. The same value and models either way. */
+static inline uint32_t mw_rc_decode_uint_as(mw_rc_dec *d, mw_uintmodel *m, int skewed_length)
+{
+    int k = 0;
+    while (k < MW_UINT_MAX_BITS && (skewed_length ? mw_rc_decode_skewed_bit(d, &m->length[k])
+                                                  : mw_rc_decode_bit(d, &m->length[k])))
+        k++;
+    if (k == 0)
+        return 0;
+    uint32_t v = 1;
+    int rest = k - 1;
+    unsigned node = 1;
+    for (int i = 0; i < MW_UINT_CTX_MANTISSA && rest > 0; i++, rest--) {
+        int bit = mw_rc_decode_bit(d, &m->mantissa[k][node]);
+        node = node * 2 + (unsigned)bit;
+        v = v << 1 | (uint32_t)bit;
+    }
+    if (rest > 0)
+        v = v << rest | mw_rc_decode_bypass(d, rest);
+    return v;
+}
+
+static inline uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m)
+{
+    return mw_rc_decode_uint_as(d, m, 0);
+}
+
+static inline uint32_t mw_rc_decode_skewed_uint(mw_rc_dec *d, mw_uintmodel *m)
+{
+    return mw_rc_decode_uint_as(d, m, 1);
 }
 
 /* The encoder's step: enc_shift_low is out of line (rare: once a byte). */

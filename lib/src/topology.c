@@ -180,19 +180,23 @@ int mw_topology_write(mw_bytes *w, uint32_t nv, const uint32_t *tris, uint32_t n
 
 int mw_topology_read(const uint8_t *data, size_t size, uint32_t nv, uint32_t nt, uint32_t *tris)
 {
-    mw_rc_dec rc;
+    mw_rc_dec rc_init;
     mw_uintmodel *m = malloc(3 * sizeof(*m));
     if (!m)
         return MW_ENOMEM;
     for (int c = 0; c < 3; c++)
         mw_uintmodel_init(&m[c]);
-    mw_rc_dec_init(&rc, data, size);
+    mw_rc_dec_init(&rc_init, data, size);
+    /* A copy no out-of-line call sees, kept in registers (coefcode.c). */
+    mw_rc_dec rc = rc_init;
     int64_t prev = 0;
     int err = MW_OK;
     for (uint32_t i = 0; i < nt && err == MW_OK; i++) {
-        int64_t a = prev + mw_unzigzag(mw_rc_decode_uint(&rc, &m[0]));
-        int64_t b = a + mw_unzigzag(mw_rc_decode_uint(&rc, &m[1]));
-        int64_t c = a + mw_unzigzag(mw_rc_decode_uint(&rc, &m[2]));
+        /* The deltas of a triangle's corners keep about the same bit
+         * lengths from triangle to triangle. */
+        int64_t a = prev + mw_unzigzag(mw_rc_decode_skewed_uint(&rc, &m[0]));
+        int64_t b = a + mw_unzigzag(mw_rc_decode_skewed_uint(&rc, &m[1]));
+        int64_t c = a + mw_unzigzag(mw_rc_decode_skewed_uint(&rc, &m[2]));
         if (rc.error || a < 0 || b < 0 || c < 0 || a >= nv || b >= nv || c >= nv) {
             err = MW_ECORRUPT;
             break;
