@@ -72,6 +72,7 @@ typedef struct layout_cache {
  * packets, kept as quantised values so that the packets after them can be
  * decoded. In order one is in use; the rest absorb reordering. */
 #define REF_SLOTS 8
+#define REF_RES_KEPT 2
 typedef struct ref_slot {
     int used;
     uint32_t seg, node;   /* segment index and node index */
@@ -736,7 +737,28 @@ static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *
     uint32_t dummy = 0;
     mark_received(s->mask, &dummy, r0, r0 + nvr);
     s->res_nvr = 0;
-    if (res && (s->res || (s->res = malloc(d->nch * sizeof(*s->res))))) {
+    if (res && !s->res) {
+        /* The next packet is what wants them: only the REF_RES_KEPT slots
+         * stored last keep residuals, the oldest giving its buffer up. */
+        ref_slot *oldest = NULL;
+        unsigned held = 0;
+        for (unsigned i = 0; i < REF_SLOTS; i++) {
+            ref_slot *t = &d->refs[i];
+            if (t == s || !t->res)
+                continue;
+            held++;
+            if (!oldest || t->stamp < oldest->stamp)
+                oldest = t;
+        }
+        if (held >= REF_RES_KEPT) {
+            s->res = oldest->res;
+            oldest->res = NULL;
+            oldest->res_nvr = 0;
+        } else {
+            s->res = malloc(d->nch * sizeof(*s->res));
+        }
+    }
+    if (res && s->res) {
         memcpy(s->res + (size_t)r0 * 3, res, (size_t)nvr * 3 * sizeof(*res));
         s->res_r0 = r0;
         s->res_nvr = nvr;
