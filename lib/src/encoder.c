@@ -1358,7 +1358,7 @@ static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, 
     mw_packet pk;
     while (err == MW_OK && (err = mw_encoder_get_packet(me, &pk)) == MW_OK) {
         bytes += (int64_t)pk.size;
-        if (sched && pk.type != MW_PACKET_END)
+        if (sched)
             err = schedule_add(sched, bytes - mi->topo_bytes, pk.frames_complete);
     }
     mw_encoder_close(&me);
