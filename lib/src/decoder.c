@@ -726,7 +726,6 @@ static int ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *
         s->used = 1;
         s->seg = seg;
         s->node = node;
-        s->res_nvr = 0;
     }
     s->stamp = ++d->ref_stamp;
     s->step = step;

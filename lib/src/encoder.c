@@ -1314,10 +1314,10 @@ static int miniature_build(const mw_encoder *e, miniature *mi)
     free(sub);
     mw_bytes topo;
     mw_bytes_init(&topo);
-    int err = mw_topology_write(&topo, mi->m, mi->tris, mi->nt);
+    int err = mw_topology_write(&topo, mi->m, mi->tris, mi->nt) < 0 || topo.error;
     mi->topo_bytes = (int64_t)topo.size;
     mw_bytes_free(&topo);
-    if (err < 0 || topo.error) {
+    if (err) {
         miniature_free(mi);
         return MW_ENOMEM;
     }
@@ -1325,7 +1325,7 @@ static int miniature_build(const mw_encoder *e, miniature *mi)
 }
 
 /* Bytes of the miniature of buffered frames [f0, f0 + n) coded with levels
- * at rmse (relative to the miniature's own box; miniature_target), not
+ * at rmse (relative to the miniature's own box; relative_target), not
  * counting the header's topology, and its schedule into sched unless NULL;
  * -1 when it cannot say. The quickest quantiser, one step throughout,
  * unless along_time: the depths differ by more than the steps change, but
@@ -1365,11 +1365,8 @@ static int64_t miniature_bytes(const mw_encoder *e, miniature *mi, uint32_t f0, 
     return err == MW_EEOF ? bytes - mi->topo_bytes : -1;
 }
 
-/* The miniature's target for frames [f0, f0 + n) at an RMS vertex error
- * of abs_err: relative to its own box over those frames; 0 when nothing
- * moves or has extent, and there is nothing to compare. */
-static double miniature_target(const mw_encoder *e, const miniature *mi, uint32_t f0, uint32_t n,
-                               double abs_err)
+/* The diagonal of the miniature's own box over frames [f0, f0 + n). */
+static double miniature_diag(const mw_encoder *e, const miniature *mi, uint32_t f0, uint32_t n)
 {
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t f = f0; f < f0 + n; f++)
@@ -1382,15 +1379,23 @@ static double miniature_target(const mw_encoder *e, const miniature *mi, uint32_
     double d2 = 0;
     for (int a = 0; a < 3; a++)
         d2 += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
-    return d2 > 0 && abs_err / sqrt(d2) < 0.5 ? abs_err / sqrt(d2) : 0.0;
+    return sqrt(d2);
 }
 
-/* The fewest bytes of frames [f0, f0 + n) at an RMS vertex error of
- * abs_err over the levels the setting allows, into *bytes, with those
- * levels into *levels (0 when the miniature cannot say) and their
+/* The miniature's target at an RMS vertex error of abs_err, relative to
+ * the diagonal of its box (miniature_diag); 0 when nothing moves or has
+ * extent, and there is nothing to compare. */
+static double relative_target(double abs_err, double diag)
+{
+    return diag > 0 && abs_err / diag < 0.5 ? abs_err / diag : 0.0;
+}
+
+/* The fewest bytes of frames [f0, f0 + n) at the relative target rel
+ * (relative_target) over the levels the setting allows, into *bytes, with
+ * those levels into *levels (0 when the miniature cannot say) and their
  * schedule into sched unless NULL. */
 static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint32_t n,
-                           double abs_err, int along_time, int64_t *bytes, uint32_t *levels,
+                           double rel, int along_time, int64_t *bytes, uint32_t *levels,
                            mini_schedule *sched)
 {
     int64_t b[MW_MAX_LEVELS + 1], best = -1;
@@ -1398,7 +1403,6 @@ static void miniature_best(const mw_encoder *e, miniature *mi, uint32_t f0, uint
     memset(sc, 0, sizeof(sc));
     *levels = 0;
     *bytes = -1;
-    double rel = miniature_target(e, mi, f0, n, abs_err);
     if (rel <= 0)
         return;
     uint32_t l;
@@ -1435,7 +1439,8 @@ static int choose_levels(mw_encoder *e, uint32_t n, uint32_t *levels)
         return MW_ENOMEM;
     int64_t bytes;
     uint32_t best;
-    miniature_best(e, &mi, 0, n, segment_target(e), 0, &bytes, &best, NULL);
+    double rel = relative_target(segment_target(e), miniature_diag(e, &mi, 0, n));
+    miniature_best(e, &mi, 0, n, rel, 0, &bytes, &best, NULL);
     if (best)
         *levels = best;
     miniature_free(&mi);
@@ -1557,7 +1562,8 @@ static int choose_cut(mw_encoder *e, uint32_t n, uint32_t *cut, double *scale_a,
     mini_schedule sw = {0};
     int64_t whole;
     uint32_t lw;
-    miniature_best(e, &mi, 0, n, want, 1, &whole, &lw, &sw);
+    miniature_best(e, &mi, 0, n, relative_target(want, miniature_diag(e, &mi, 0, n)), 1, &whole,
+                   &lw, &sw);
     levels[0] = lw; /* measured: no need to measure again */
     if (whole > 0)
         opt[nopt++] = (cut_choice){whole, stall_free_rate(&sw, NULL, 0, fps), 0, 1.0, 1.0, {lw, 0}};
@@ -1566,21 +1572,19 @@ static int choose_cut(mw_encoder *e, uint32_t n, uint32_t *cut, double *scale_a,
         /* Each part's levels are measured at the middle share, and kept at
          * the others: the error moves them less than the frames do. */
         uint32_t la = 0, lb = 0;
+        double da = miniature_diag(e, &mi, 0, cand), db = miniature_diag(e, &mi, cand, n - cand);
         for (size_t k = 0; k < NSHARES; k++) {
             size_t i = (k + NSHARES / 2) % NSHARES; /* the middle share first */
             double sa = sqrt(cut_shares[i] * n / cand), sb = sqrt((1 - cut_shares[i]) * n / (n - cand));
+            double ra = relative_target(want * sa, da), rb = relative_target(want * sb, db);
             mini_schedule pa = {0}, pb = {0};
             int64_t ba = -1, bb = -1;
             if (k == 0) {
-                miniature_best(e, &mi, 0, cand, want * sa, 1, &ba, &la, &pa);
-                miniature_best(e, &mi, cand, n - cand, want * sb, 1, &bb, &lb, &pb);
-            } else if (la && lb) {
-                double ra = miniature_target(e, &mi, 0, cand, want * sa);
-                double rb = miniature_target(e, &mi, cand, n - cand, want * sb);
-                if (ra > 0 && rb > 0) {
-                    ba = miniature_bytes(e, &mi, 0, cand, ra, la, 1, &pa);
-                    bb = miniature_bytes(e, &mi, cand, n - cand, rb, lb, 1, &pb);
-                }
+                miniature_best(e, &mi, 0, cand, ra, 1, &ba, &la, &pa);
+                miniature_best(e, &mi, cand, n - cand, rb, 1, &bb, &lb, &pb);
+            } else if (la && lb && ra > 0 && rb > 0) {
+                ba = miniature_bytes(e, &mi, 0, cand, ra, la, 1, &pa);
+                bb = miniature_bytes(e, &mi, cand, n - cand, rb, lb, 1, &pb);
             }
             if (la && lb && ba >= 0 && bb >= 0 && (double)(ba + bb) < (double)whole * (1 - CUT_GAIN))
                 opt[nopt++] = (cut_choice){ba + bb, stall_free_rate(&pa, &pb, cand, fps), cand,

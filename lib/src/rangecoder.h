@@ -232,23 +232,29 @@ static inline void mw_bitmodel_adapt_to(mw_bitmodel *m, int bit, unsigned sf, un
     m->p0 = (uint16_t)(((f + (s >> 8)) >> 1) | 1);
 }
 
+/* mw_bitmodel_update for a known bit, branching on it. */
+static inline void mw_bitmodel_update_to(mw_bitmodel *m, int bit)
+{
+    unsigned c = m->count;
+    if (MW_RC_LIKELY(c == 255)) {
+        mw_bitmodel_adapt_to(m, bit, MW_RC_FAST_SHIFT, MW_RC_SLOW_SHIFT);
+        return;
+    }
+    mw_bitmodel_adapt_to(m, bit, mw_rc_rate_shift[c] & 15, mw_rc_rate_shift[c] >> 4);
+    m->count = (uint8_t)(c + 1);
+}
+
 static inline int mw_rc_decode_skewed_bit(mw_rc_dec *d, mw_bitmodel *m)
 {
     uint32_t bound = (d->range >> MW_RC_PROB_BITS) * mw_bitmodel_p0(m);
     int bit = d->code >= bound;
-    unsigned c = m->count;
     if (bit) {
         d->code -= bound;
         d->range -= bound;
     } else {
         d->range = bound;
     }
-    if (MW_RC_LIKELY(c == 255)) {
-        mw_bitmodel_adapt_to(m, bit, MW_RC_FAST_SHIFT, MW_RC_SLOW_SHIFT);
-    } else {
-        mw_bitmodel_adapt_to(m, bit, mw_rc_rate_shift[c] & 15, mw_rc_rate_shift[c] >> 4);
-        m->count = (uint8_t)(c + 1);
-    }
+    mw_bitmodel_update_to(m, bit);
     mw_rc_dec_normalize(d);
     return bit;
 }
@@ -315,19 +321,13 @@ static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
 static inline void mw_rc_encode_skewed_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
 {
     uint32_t bound = (e->range >> MW_RC_PROB_BITS) * mw_bitmodel_p0(m);
-    unsigned c = m->count;
     if (bit) {
         e->low += bound;
         e->range -= bound;
     } else {
         e->range = bound;
     }
-    if (MW_RC_LIKELY(c == 255)) {
-        mw_bitmodel_adapt_to(m, bit, MW_RC_FAST_SHIFT, MW_RC_SLOW_SHIFT);
-    } else {
-        mw_bitmodel_adapt_to(m, bit, mw_rc_rate_shift[c] & 15, mw_rc_rate_shift[c] >> 4);
-        m->count = (uint8_t)(c + 1);
-    }
+    mw_bitmodel_update_to(m, bit);
     mw_rc_enc_normalize(e);
 }
 
