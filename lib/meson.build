@@ -1,30 +1,34 @@
+# One folder per stage; arrows only go down: encode/ and decode/ use
+# entropy/, quant/, transform/ and common/, never each other. doc/codec.md
+# opens with the map.
 lib_sources = files(
-  'src/version.c',     # version, error strings
-  'src/bitio.c',       # byte and bit readers and writers
-  'src/record.c',      # .mwv record framing and CRC
-  'src/rangecoder.c',  # adaptive binary range coder (default profile)
-  'src/huffman.c',     # canonical Huffman (paper profile)
-  'src/bigbuf.c',      # large work buffers (huge pages where offered)
-  'src/filter.c',      # position / velocity / acceleration pre-filters
-  'src/bspline.c',     # cubic B-spline wavelets on the interval
-  'src/quant.c',       # thresholds and quantisers
-  'src/order.c',       # node supports and transmission orders
-  'src/topology.c',    # vertex traversal, neighbours, topology coding
-  'src/keyframe.c',    # the positions a segment starts from
-  'src/coefcode.c',    # coding of coefficient nodes (both profiles)
-  'src/packet.c',      # packet syntax
-  'src/encoder.c',
-  'src/decoder.c',
-  'src/anim.c',        # mw_anim, file dispatch
-  'src/meshio_pc2.c',
-  'src/meshio_mdd.c',
-  'src/meshio_obj.c',
-  'src/metrics.c',
-  'src/cloth.c',       # the paper's cloth drape
-  'src/patterns.c',    # mw_sim: pattern dispatch and analytic patterns
+  'src/common/version.c',      # version, error strings
+  'src/common/bitio.c',        # byte and bit readers and writers
+  'src/common/record.c',       # .mwv record framing and CRC
+  'src/common/bigbuf.c',       # large work buffers (huge pages where offered)
+  'src/common/packet.c',       # packet syntax
+  'src/transform/filter.c',    # position / velocity / acceleration pre-filters
+  'src/transform/bspline.c',   # cubic B-spline wavelets on the interval
+  'src/transform/order.c',     # node supports and transmission orders
+  'src/quant/quant.c',         # thresholds and quantisers
+  'src/entropy/rangecoder.c',  # adaptive binary range coder (default profile)
+  'src/entropy/huffman.c',     # canonical Huffman (paper profile)
+  'src/entropy/topology.c',    # vertex traversal, neighbours, topology coding
+  'src/entropy/keyframe.c',    # the positions a segment starts from
+  'src/entropy/coefcode.c',    # coding of coefficient nodes (both profiles)
+  'src/encode/encoder.c',
+  'src/decode/decoder.c',
+  'src/io/anim.c',             # mw_anim, file dispatch
+  'src/io/meshio_pc2.c',
+  'src/io/meshio_mdd.c',
+  'src/io/meshio_obj.c',
+  'src/io/metrics.c',
+  'src/sim/cloth.c',           # the paper's cloth drape
+  'src/sim/patterns.c',        # mw_sim: pattern dispatch and analytic patterns
 )
 
 lib_inc = include_directories('include')
+lib_src_inc = include_directories('src')
 
 lib_args = ['-DMW_BUILDING_LIBRARY']
 # A fuzzing build instruments the library too, so that the fuzzer sees the
@@ -37,7 +41,7 @@ if cc.has_header_symbol('sys/mman.h', 'MADV_HUGEPAGE', prefix : '#define _DEFAUL
 endif
 
 libmeshwave = library('meshwave', lib_sources,
-  include_directories : lib_inc,
+  include_directories : [lib_inc, lib_src_inc],
   c_args : lib_args,
   gnu_symbol_visibility : 'hidden',
   dependencies : [libm],
@@ -49,7 +53,7 @@ libmeshwave = library('meshwave', lib_sources,
 libmeshwave_internal = static_library('meshwave_internal',
   objects : libmeshwave.extract_all_objects(recursive : false))
 meshwave_internal_dep = declare_dependency(link_with : libmeshwave_internal,
-  include_directories : [lib_inc, include_directories('src')], dependencies : [libm])
+  include_directories : [lib_inc, lib_src_inc], dependencies : [libm])
 
 meshwave_dep = declare_dependency(link_with : libmeshwave,
   include_directories : lib_inc, dependencies : [libm])

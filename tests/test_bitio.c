@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bitio.h"
+#include "common/bitio.h"
 #include "check.h"
 
 static uint64_t rng_state;

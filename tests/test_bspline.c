@@ -4,7 +4,7 @@
  * possible (Cox-de Boor evaluation, dense Gaussian elimination), and the
  * banded transforms against the dense matrices.
  */
-#include "bspline.h"
+#include "transform/bspline.h"
 #include "check.h"
 
 #include <math.h>

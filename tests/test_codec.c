@@ -7,7 +7,11 @@
 #include <stdio.h>
 
 #include "check.h"
-#include "codec.h"
+#include "common/format.h"
+#include "common/packet.h"
+#include "entropy/coefcode.h"
+#include "entropy/keyframe.h"
+#include "entropy/topology.h"
 #include "codec_util.h"
 
 static mw_anim cloth;

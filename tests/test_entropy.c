@@ -11,10 +11,10 @@
 #include <string.h>
 #include <time.h>
 
-#include "bitio.h"
+#include "common/bitio.h"
 #include "check.h"
-#include "huffman.h"
-#include "rangecoder.h"
+#include "entropy/huffman.h"
+#include "entropy/rangecoder.h"
 
 static uint64_t rng_state;
 

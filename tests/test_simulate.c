@@ -13,7 +13,7 @@
 #include "check.h"
 #include "meshwave/meshwave.h"
 #include "meshwave/simulate.h"
-#include "sim_internal.h"
+#include "sim/sim_internal.h"
 
 /* A vertex is inside the table when it is this far within its surface. */
 #define INSIDE_MARGIN 0.0005

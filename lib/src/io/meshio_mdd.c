@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "meshio_internal.h"
+#include "io/meshio_internal.h"
 
 /* The writer's rate when the animation does not know its own. */
 #define MDD_DEFAULT_FPS 25.0

@@ -1,12 +1,12 @@
 /*
- * Thresholds. The quantisers themselves are one line each (codec.h); what
+ * Thresholds. The quantisers themselves are one line each (quant.h); what
  * needs code is finding the magnitude that keeps a given fraction of the
  * coefficients, the paper's "90% / 99% compression".
  */
 #include <math.h>
 #include <stdlib.h>
 
-#include "codec.h"
+#include "quant/quant.h"
 
 /* Hoare-style selection of the k-th smallest value, in place. */
 static float select_kth(float *a, size_t n, size_t k)

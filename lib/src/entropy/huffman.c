@@ -35,7 +35,7 @@
  *   0, steps of one with 10 / 110, anything else with 1111.
  *   The lengths read must then be valid as above; the table is not padded.
  */
-#include "huffman.h"
+#include "entropy/huffman.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "meshio_internal.h"
+#include "io/meshio_internal.h"
 
 static const uint8_t pc2_magic[12] = {'P', 'O', 'I', 'N', 'T', 'C', 'A', 'C', 'H', 'E', '2', 0};
 

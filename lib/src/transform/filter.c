@@ -15,7 +15,7 @@
  * holds the last value, velocity stops (zero), acceleration goes on at the
  * last velocity (zero acceleration, the smoothest continuation).
  */
-#include "codec.h"
+#include "transform/filter.h"
 
 /* Channels a row is done in at a time: a constant trip count lets the
  * compiler vectorise the loops (any remainder goes one at a time). */

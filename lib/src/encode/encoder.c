@@ -15,8 +15,17 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bigbuf.h"
-#include "codec.h"
+#include "common/bigbuf.h"
+#include "common/bitio.h"
+#include "common/format.h"
+#include "common/packet.h"
+#include "entropy/coefcode.h"
+#include "entropy/keyframe.h"
+#include "entropy/topology.h"
+#include "quant/quant.h"
+#include "transform/bspline.h"
+#include "transform/filter.h"
+#include "transform/order.h"
 
 /* Channels transformed together: enough for the inner loops to vectorise,
  * few enough that the double scratch (block x 2^J rows) stays in cache. */

@@ -6,7 +6,7 @@
  * the flag once at the end. Readers never touch a byte outside [p, end): past
  * the end they return zeros and set their own sticky flag.
  */
-#include "bitio.h"
+#include "common/bitio.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -8,8 +8,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "codec.h"
-#include "rangecoder.h"
+#include "common/bitio.h"
+#include "common/intmath.h"
+#include "entropy/topology.h"
+#include "entropy/rangecoder.h"
 
 /* Neighbours used for prediction: the earliest few are enough and bound
  * the work per coefficient on badly connected meshes. */

@@ -7,7 +7,7 @@
 
 #include <stdint.h>
 
-#include "bitio.h"
+#include "common/bitio.h"
 
 #define MW_HUFF_MAX_SYMBOLS 512
 #define MW_HUFF_MAX_LEN 20

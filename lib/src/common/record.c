@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "meshwave/meshwave.h"
-#include "record.h"
+#include "common/record.h"
 
 /* Nibble-at-a-time table: 16 constants instead of a 1 KiB table or a
  * process-wide lazily built one. */

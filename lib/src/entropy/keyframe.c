@@ -18,8 +18,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "codec.h"
-#include "rangecoder.h"
+#include "common/bitio.h"
+#include "common/intmath.h"
+#include "entropy/coefcode.h"
+#include "entropy/keyframe.h"
+#include "entropy/topology.h"
+#include "quant/quant.h"
+#include "entropy/rangecoder.h"
 
 enum { KEY_RAW = 0, KEY_GRID = 1, KEY_NODE = 2 };
 

@@ -47,7 +47,7 @@
  * Analysis and synthesis do the same operations on every channel whatever
  * the caller's blocking, and mw_bspline_basis sums in synthesis's order.
  */
-#include "bspline.h"
+#include "transform/bspline.h"
 
 #include <math.h>
 #include <stdint.h>

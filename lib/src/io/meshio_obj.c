@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "meshio_internal.h"
+#include "io/meshio_internal.h"
 
 typedef struct obj_line {
     const char *p, *end; /* the line without its newline or comment */

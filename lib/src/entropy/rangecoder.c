@@ -38,7 +38,7 @@
  *
  * Changing any of this changes the bitstream.
  */
-#include "rangecoder.h"
+#include "entropy/rangecoder.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -15,7 +15,7 @@
 
 #include "meshwave/meshwave.h"
 #include "meshwave/simulate.h"
-#include "sim_internal.h"
+#include "sim/sim_internal.h"
 
 #define WAVE_DEFAULT_SIDE 64u /* 4096 vertices */
 #define WAVE_SIZE 1.0         /* m */

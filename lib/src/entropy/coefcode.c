@@ -23,10 +23,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bigbuf.h"
-#include "codec.h"
-#include "huffman.h"
-#include "rangecoder.h"
+#include "common/bigbuf.h"
+#include "common/bitio.h"
+#include "common/format.h"
+#include "common/intmath.h"
+#include "entropy/coefcode.h"
+#include "entropy/topology.h"
+#include "quant/quant.h"
+#include "entropy/huffman.h"
+#include "entropy/rangecoder.h"
 
 /* ---- default profile ---- */
 

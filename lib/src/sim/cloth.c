@@ -32,7 +32,7 @@
 #include <string.h>
 
 #include "meshwave/meshwave.h"
-#include "sim_internal.h"
+#include "sim/sim_internal.h"
 
 #define GRAVITY 9.81
 #define AREAL_DENSITY 0.2       /* kg / m^2, a cotton sheet */

@@ -6,7 +6,9 @@
 #include <math.h>
 #include <string.h>
 
-#include "codec.h"
+#include "common/bitio.h"
+#include "common/format.h"
+#include "common/packet.h"
 
 void mw_header_write(mw_bytes *w, const mw_header *h)
 {

@@ -10,7 +10,7 @@
 #endif
 #include <stdlib.h>
 
-#include "bigbuf.h"
+#include "common/bigbuf.h"
 
 /* Smaller reallocated buffers are not worth the advice. */
 #define BIG_BYTES ((size_t)8 << 20)

@@ -24,8 +24,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "bigbuf.h"
-#include "codec.h"
+#include "common/bigbuf.h"
+#include "common/bitio.h"
+#include "common/packet.h"
+#include "entropy/coefcode.h"
+#include "entropy/keyframe.h"
+#include "entropy/topology.h"
+#include "quant/quant.h"
+#include "transform/order.h"
 
 /* Vertices per block of node values: 3 KiB of floats, small enough that an
  * output block and the block being added stay in L1. */

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "meshio_internal.h"
+#include "io/meshio_internal.h"
 
 /* ---- errors, limits ------------------------------------------------------ */
 

@@ -7,7 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "codec.h"
+#include "common/format.h"
+#include "transform/bspline.h"
+#include "transform/order.h"
 
 static uint32_t row_level(uint32_t row, int j0)
 {
