@@ -16,7 +16,13 @@ lib_sources = files(
   'src/entropy/topology.c',    # vertex traversal, neighbours, topology coding
   'src/entropy/keyframe.c',    # the positions a segment starts from
   'src/entropy/coefcode.c',    # coding of coefficient nodes (both profiles)
-  'src/encode/encoder.c',
+  'src/encode/encoder.c',      # the encoder's API, frame buffer, header and END
+  'src/encode/plan.c',         # segment cuts and levels, measured on miniatures
+  'src/encode/segment.c',      # one segment at given levels and error
+  'src/encode/ratecontrol.c',  # the step that meets the error or bit rate
+  'src/encode/steps.c',        # steps along time
+  'src/encode/quantiser.c',    # node steps, nearest and predictive quantisers
+  'src/encode/packetize.c',    # nodes into packets, KEY packets
   'src/decode/decoder.c',
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',
