@@ -16,11 +16,11 @@
 
 /*
  * Levels per segment. Deep transforms suit motion that is smooth over long
- * spans (a travelling wave: 3 levels take 0.28 bpfv where 2 take 0.50 at
- * the same error); captured motion, whose detail is short-lived, codes
- * smaller with 1 or 2 (cow 10% smaller with 1 than with 3), and every node
- * spanning fewer frames lets frames complete sooner. Rather than guess from
- * the signal, the encoder measures: a miniature of
+ * spans (a travelling wave); captured motion, whose detail is short-lived,
+ * codes smaller with 1 or 2, and every node spanning fewer frames lets
+ * frames complete sooner (doc/codec.md has the figures and how to measure
+ * them). Rather than guess from the signal, the encoder measures: a
+ * miniature of
  * the segment (every vertex of a small mesh, else ALLOC_PATCHES runs of the
  * traversal, the triangles among them) is encoded at each candidate with
  * the same settings (but the time order and the quickest quantiser) and
@@ -328,9 +328,8 @@ static int choose_levels(const planner *pl, uint32_t n, uint32_t *levels)
  * Segments of the encoder's choosing. Motion that comes to rest (a cloth
  * that falls and settles, a character that stops) codes smaller as two
  * segments: the busy start alone, at a coarser error and its own levels,
- * and the calm rest, at a finer one, which is cheap there. The cloth cut
- * by hand at frame 32, half the squared error on each side: 12% smaller
- * at the same overall error (doc/results.md). A cut is considered at the
+ * and the calm rest, at a finer one, which is cheap there (doc/codec.md
+ * measures it on the cloth). A cut is considered at the
  * first of CUT_MIN, 2 CUT_MIN, 4 CUT_MIN ... frames where the rest of the
  * segment moves, on average per frame, at most 1/CUT_CALM of what its
  * start does, and at twice that; each is measured on the miniature with
@@ -343,9 +342,8 @@ static int choose_levels(const planner *pl, uint32_t n, uint32_t *levels)
  * past them, so where a cut falls decides how early the stream is heavy.
  * Of the choices within CUT_STREAM_BAND of the smallest, the one whose
  * miniature plays in time order at the lowest rate without a wait, after
- * STREAM_STARTUP seconds of buffering, wins. On the cloth at rmse 1.5e-4
- * the cut at 32 is both 3% smaller and 17% easier to stream than at 16;
- * at 5.5e-4, 16 streams 11% easier at 2.5% more bytes (doc/codec.md).
+ * STREAM_STARTUP seconds of buffering, wins: the smallest and the easiest
+ * to stream are not always the same cut (doc/codec.md).
  */
 #define CUT_CALM 16
 #define CUT_GAIN 0.03
