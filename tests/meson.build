@@ -15,6 +15,7 @@ unit_tests = {
   'codec' : 'codec',
   'stream' : 'codec',
   'golden' : 'codec',
+  'encoder_input' : 'codec',
   'truncation' : 'robustness',
 }
 

@@ -46,7 +46,8 @@ typedef enum mw_error {
     MW_ESTATE = -7,   /* the call is not valid in the object's current state */
     MW_EIO = -8,      /* reading or writing a file failed (see errno) */
     MW_EFORMAT = -9,  /* a mesh or point-cache file is malformed */
-    MW_EEOF = -10     /* no more output: the stream has ended */
+    MW_EEOF = -10,    /* no more output: the stream has ended */
+    MW_ERANGE = -11   /* positions the encoder cannot code (MW_POSITION_MAX, MW_EXTENT_MIN) */
 } mw_error;
 
 /* A static, human-readable sentence for an error code; never NULL. */
@@ -188,8 +189,18 @@ MW_API int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s,
                            uint32_t num_vertices, const uint32_t *triangles,
                            uint32_t num_triangles);
 
+/* What the encoder codes: every coordinate within +-MW_POSITION_MAX (far
+ * beyond any scene, and far enough inside float's range that no step of
+ * the transform overflows), and an animation whose bounding box, once it
+ * has any extent, is at least MW_EXTENT_MIN across (errors are relative
+ * to it; below it the error asked for cannot be met). */
+#define MW_POSITION_MAX 1e30
+#define MW_EXTENT_MIN 1e-12
+
 /* Queues one frame of 3 * num_vertices floats (x, y, z per vertex), copied.
- * Returns MW_OK, MW_EINVAL for NaN or Inf, MW_ESTATE after finish, MW_ENOMEM. */
+ * Returns MW_OK, MW_EINVAL for NaN or Inf, MW_ERANGE for a coordinate
+ * beyond MW_POSITION_MAX or, when a segment is coded, a box under
+ * MW_EXTENT_MIN, MW_ESTATE after finish, MW_ENOMEM. */
 MW_API int mw_encoder_send_frame(mw_encoder *enc, const float *xyz);
 
 /* Declares the end of input; the last segment is coded and an END packet

@@ -25,6 +25,7 @@ const char *mw_strerror(int err)
     case MW_EIO: return "input/output error";
     case MW_EFORMAT: return "malformed mesh or point-cache file";
     case MW_EEOF: return "end of stream";
+    case MW_ERANGE: return "positions outside what the encoder can code";
     default: return err > 0 ? "success" : "unknown error";
     }
 }

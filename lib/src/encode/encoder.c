@@ -237,6 +237,11 @@ static int encode_part(mw_encoder *e, const mw_part_plan *part)
 static int encode_buffered(mw_encoder *e)
 {
     uint32_t n = e->nbuf;
+    /* A box with extent under the one errors are relative to could not
+     * meet the error asked for (a box of none is coded exactly). */
+    double extent = mw_enc_box_extent(e->bmin, e->bmax);
+    if (extent > 0 && extent < MW_EXTENT_MIN)
+        return MW_ERANGE;
     mw_plan plan;
     int err = mw_enc_plan(&e->s, &e->topo, e->buf, n, mw_enc_box_diag(e->bmin, e->bmax),
                           e->plan_segments, &plan);
@@ -292,8 +297,8 @@ int mw_encoder_send_frame(mw_encoder *e, const float *xyz)
     if (e->s.total_frames && e->frames_in >= e->s.total_frames)
         return MW_EINVAL;
     for (size_t i = 0; i < e->nch; i++)
-        if (!isfinite(xyz[i]))
-            return MW_EINVAL;
+        if (!(fabsf(xyz[i]) <= (float)MW_POSITION_MAX))
+            return isfinite(xyz[i]) ? MW_ERANGE : MW_EINVAL;
     if (e->nbuf >= e->buf_rows) {
         /* Room for the frames and for the node rows of a full segment,
          * whichever is more: growing it later would copy it (realloc does

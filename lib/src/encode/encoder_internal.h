@@ -110,7 +110,9 @@ int mw_segenc_rows(mw_segenc *sc, uint32_t n, uint32_t levels, size_t *rows);
 int mw_segenc_encode(mw_segenc *sc, const mw_segment *seg, float **buf, size_t *rows,
                      float *key, mw_packet_sink sink, void *sink_ctx);
 
-/* The diagonal of a box, at least 1e-12: errors are relative to it. */
+/* The diagonal of a box, and the same at least MW_EXTENT_MIN, the one
+ * errors are relative to. */
+double mw_enc_box_extent(const float bmin[3], const float bmax[3]);
 double mw_enc_box_diag(const float bmin[3], const float bmax[3]);
 /* The key's grid step: fine enough that the wavelet does not have to carry
  * its rounding, coarse enough not to spend bits on invisible precision.

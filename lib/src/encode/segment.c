@@ -18,15 +18,20 @@
  * few enough that the double scratch (block x 2^J rows) stays in cache. */
 #define BLOCK_CHANNELS 64
 
-double mw_enc_box_diag(const float bmin[3], const float bmax[3])
+double mw_enc_box_extent(const float bmin[3], const float bmax[3])
 {
     double d2 = 0;
     for (int a = 0; a < 3; a++) {
         double d = (double)bmax[a] - bmin[a];
         d2 += d > 0 ? d * d : 0;
     }
-    double d = sqrt(d2);
-    return d > 1e-12 ? d : 1e-12;
+    return sqrt(d2);
+}
+
+double mw_enc_box_diag(const float bmin[3], const float bmax[3])
+{
+    double d = mw_enc_box_extent(bmin, bmax);
+    return d > MW_EXTENT_MIN ? d : MW_EXTENT_MIN;
 }
 
 double mw_enc_key_step(const mw_encoder_settings *s, double diag, double base_step)
