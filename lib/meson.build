@@ -1,5 +1,5 @@
 # One folder per stage; arrows only go down: encode/ and decode/ use
-# entropy/, quant/, transform/ and common/, never each other. doc/codec.md
+# entropy/, quant/, transform/, dsp/ and common/, never each other. doc/codec.md
 # opens with the map.
 lib_sources = files(
   'src/common/version.c',      # version, error strings
@@ -7,6 +7,10 @@ lib_sources = files(
   'src/common/record.c',       # .mwv record framing and CRC
   'src/common/bigbuf.c',       # large work buffers (huge pages where offered)
   'src/common/packet.c',       # packet syntax
+  'src/common/slab.c',         # pools of equal blocks cut from big slabs
+  'src/dsp/dsp.c',             # the hot loops' table: C versions, then SIMD twins
+  'src/dsp/cpu.c',             # what the CPU offers them
+  'src/dsp/x86.c',             # the AVX2 and AVX-512 twins
   'src/transform/filter.c',    # position / velocity / acceleration pre-filters
   'src/transform/bspline.c',   # cubic B-spline wavelets on the interval
   'src/transform/order.c',     # node supports and transmission orders
@@ -17,7 +21,12 @@ lib_sources = files(
   'src/entropy/keyframe.c',    # the positions a segment starts from
   'src/entropy/coefcode.c',    # coding of coefficient nodes (both profiles)
   'src/encode/encoder.c',
-  'src/decode/decoder.c',
+  'src/decode/decoder.c',      # API, header, packets in, frames out
+  'src/decode/segments.c',     # segments held, their blocks, their release
+  'src/decode/nodes.c',        # a NODES packet into its segment
+  'src/decode/refs.c',         # chained packets: references, stand-ins, waiting
+  'src/decode/vmask.c',        # bitmaps of vertex positions received
+  'src/decode/synth.c',        # a frame summed from its nodes
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',
   'src/io/meshio_mdd.c',

@@ -88,13 +88,14 @@ static inline int encode_anim(const mw_encoder_settings *s, const mw_anim *a, pk
 /* Decodes packets [0, npk) then ends the stream; frames go to out
  * (room for max_frames), their count to *nframes. Returns the first
  * send error (<0) or 0. */
-static inline int decode_packets(const pktlist *l, size_t npk, mw_frame_mode mode, float *out,
-                                 uint64_t max_frames, uint32_t nv, uint64_t *nframes)
+static inline int decode_packets_with(const mw_decoder_settings *s, const pktlist *l, size_t npk,
+                                      mw_frame_mode mode, float *out, uint64_t max_frames,
+                                      uint32_t nv, uint64_t *nframes)
 {
     mw_decoder *dec;
     int first_err = 0;
     *nframes = 0;
-    if (mw_decoder_open(&dec, NULL) < 0)
+    if (mw_decoder_open(&dec, s) < 0)
         return -100;
     float *tmp = malloc((size_t)nv * 3 * sizeof(float) + 4);
     for (size_t i = 0; i <= npk; i++) {
@@ -120,6 +121,13 @@ static inline int decode_packets(const pktlist *l, size_t npk, mw_frame_mode mod
     free(tmp);
     mw_decoder_close(&dec);
     return first_err;
+}
+
+/* decode_packets_with the default settings. */
+static inline int decode_packets(const pktlist *l, size_t npk, mw_frame_mode mode, float *out,
+                                 uint64_t max_frames, uint32_t nv, uint64_t *nframes)
+{
+    return decode_packets_with(NULL, l, npk, mode, out, max_frames, nv, nframes);
 }
 
 /* The built-in cloth drape, frames frames at the default resolution. */

@@ -4,9 +4,8 @@
  * never decreases and agrees with what the encoder promised, and the
  * best-effort ("play") frames exist for every frame and converge to the
  * full decode. Also: memory is released as output moves on, reset and seek,
- * and the decoder's vectorised sums agree to the bit with the portable loop.
+ * and the decoder's vectorised loops agree to the bit with the portable ones.
  */
-#define _POSIX_C_SOURCE 200809L /* setenv */
 #include <stdlib.h>
 #include <math.h>
 #include <stdio.h>
@@ -132,31 +131,41 @@ static void check_reset_and_seek(const mw_anim *a)
     pktlist_free(&pk);
 }
 
-/* The decoder picks its block loop at open; MESHWAVE_SIMD=0 forces the
- * portable one. Both must give the same bits (on a machine without the
- * vectorised twin this compares the portable loop with itself). The cloth
- * at this size spans several 256-vertex blocks and ends in a partial one. */
+/* The decoder picks its loops at open from what the CPU has, less
+ * cpu_flags_off. Every choice must give the same bits: the portable loops
+ * alone, and each twin alone (on a machine without a twin this compares
+ * the portable loops with themselves; tests/test_dsp says which ran). The
+ * cloth at this size spans several 256-vertex blocks and ends in a partial
+ * one. */
 static void check_simd_twin(const mw_anim *a)
 {
+    static const uint32_t offs[] = {MW_CPU_ALL, MW_CPU_ALL & ~MW_CPU_AVX2,
+                                    MW_CPU_ALL & ~MW_CPU_AVX512};
     mw_encoder_settings s;
     mw_encoder_default_settings(&s);
     s.rmse = 2e-5; /* many nonzero blocks */
     pktlist pk = {0};
     CHECK(encode_anim(&s, a, &pk) == 0);
     size_t n = (size_t)a->num_vertices * 3 * a->num_frames;
-    float *fast = malloc(n * sizeof(float)), *portable = malloc(n * sizeof(float));
-    uint64_t nf_fast = 0, nf_portable = 0;
+    float *fast = malloc(n * sizeof(float)), *other = malloc(n * sizeof(float));
+    uint64_t nf_fast = 0, nf_other = 0;
     CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, fast, a->num_frames, a->num_vertices,
                          &nf_fast) == 0);
-    setenv("MESHWAVE_SIMD", "0", 1);
-    CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, portable, a->num_frames, a->num_vertices,
-                         &nf_portable) == 0);
-    unsetenv("MESHWAVE_SIMD");
-    CHECK(nf_fast == a->num_frames && nf_portable == a->num_frames);
-    CHECKF(memcmp(fast, portable, n * sizeof(float)) == 0,
-           "the vectorised and the portable decoder loops disagree");
+    CHECK(nf_fast == a->num_frames);
+    for (size_t i = 0; i < sizeof(offs) / sizeof(offs[0]); i++) {
+        mw_decoder_settings ds;
+        mw_decoder_default_settings(&ds);
+        ds.cpu_flags_off = offs[i];
+        memset(other, 0, n * sizeof(float));
+        CHECK(decode_packets_with(&ds, &pk, pk.n, MW_FRAME_COMPLETE, other, a->num_frames,
+                                  a->num_vertices, &nf_other) == 0);
+        CHECK(nf_other == a->num_frames);
+        CHECKF(memcmp(fast, other, n * sizeof(float)) == 0,
+               "the decode with cpu_flags_off 0x%08x differs from the default one",
+               (unsigned)offs[i]);
+    }
     free(fast);
-    free(portable);
+    free(other);
     pktlist_free(&pk);
 }
 

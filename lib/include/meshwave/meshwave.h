@@ -211,8 +211,18 @@ typedef struct mw_decoder_settings {
                                 these the decoder holds a few frames, 8 reference nodes
                                 (3 * V int32 each) and chained packets waiting for their
                                 reference, at most a quarter of this and 64 MiB */
-    uint32_t reserved[8];
+    uint32_t cpu_flags_off;  /* MW_CPU_* features not to use even where the CPU has them;
+                                default 0: all it has. Every choice decodes to the same
+                                bits; MW_CPU_ALL gives the portable C loops alone */
+    uint32_t reserved[7];
 } mw_decoder_settings;
+
+/* CPU features the decoder's vectorised loops need (x86-64; elsewhere there
+ * are none and the portable loops run). A twin runs when the CPU has its
+ * feature and cpu_flags_off does not name it. */
+#define MW_CPU_AVX2   (1u << 0)
+#define MW_CPU_AVX512 (1u << 1) /* AVX-512 F */
+#define MW_CPU_ALL    0xFFFFFFFFu
 
 MW_API void mw_decoder_default_settings(mw_decoder_settings *s);
 
