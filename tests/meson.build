@@ -16,6 +16,7 @@ unit_tests = {
   'stream' : 'codec',
   'golden' : 'codec',
   'truncation' : 'robustness',
+  'dsp' : 'dsp',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
