@@ -26,9 +26,17 @@ void mw_vmask_mark(uint8_t *mask, uint32_t *received, uint32_t r0, uint32_t r1)
         }
 }
 
+/* As mw_vmask_mark: a byte at a time between the ends. */
 int mw_vmask_covers(const uint8_t *mask, uint32_t r0, uint32_t r1)
 {
-    for (uint32_t r = r0; r < r1; r++)
+    uint32_t r = r0;
+    for (; r < r1 && (r & 7); r++)
+        if (!(mask[r >> 3] & (1u << (r & 7))))
+            return 0;
+    for (; r + 8 <= r1; r += 8)
+        if (mask[r >> 3] != 0xFF)
+            return 0;
+    for (; r < r1; r++)
         if (!(mask[r >> 3] & (1u << (r & 7))))
             return 0;
     return 1;
