@@ -97,16 +97,18 @@ static float fa[MAXN + 2 * PAD], fb[MAXN + 2 * PAD], fc[MAXN], fbase[MAXN];
 static int32_t qa[MAXN];
 static double da[MAXN + 2 * PAD], db[MAXN + 2 * PAD], dc[MAXN + 2 * PAD], dd[MAXN + 2 * PAD];
 
-/* One check per case of a function: out (n values of elem bytes at
- * offset PAD) equal to ref and the guards around it intact. */
-static int same(const char *fn, const char *variant, const void *out, const void *ref, size_t n,
-                size_t elem, size_t seed_case)
+/* Whether out (n values of elem bytes at offset PAD) equals ref with the
+ * guards around it intact. A failure clears *ok and is reported, the first
+ * of each function only: one broken twin fails every case. */
+static void same(int *ok, const char *fn, const char *variant, const void *out, const void *ref,
+                 size_t n, size_t elem, size_t seed_case)
 {
     const char *o = out, *r = ref;
-    int ok = memcmp(o + PAD * elem, r + PAD * elem, n * elem) == 0 &&
+    int eq = memcmp(o + PAD * elem, r + PAD * elem, n * elem) == 0 &&
              guard_intact(o, PAD * elem / 4) && guard_intact(o + (PAD + n) * elem, PAD * elem / 4);
-    CHECKF(ok, "%s %s differs from its reference (n %zu, case %zu)", fn, variant, n, seed_case);
-    return ok;
+    if (*ok)
+        CHECKF(eq, "%s %s differs from its reference (n %zu, case %zu)", fn, variant, n, seed_case);
+    *ok &= eq;
 }
 
 /* madd_block of t against madd_block of ref (or, with ref NULL, against
@@ -138,7 +140,7 @@ static int test_madd(const mw_dsp *t, const mw_dsp *ref, const char *variant)
                 want[PAD + i] = (base ? base[i] : want[PAD + i]) + prod;
             }
         }
-        ok &= same("madd_block", variant, out, want, MW_DSP_BLOCK, sizeof(float), cs);
+        same(&ok, "madd_block", variant, out, want, MW_DSP_BLOCK, sizeof(float), cs);
     }
     return ok;
 }
@@ -161,7 +163,7 @@ static int test_dequant(const mw_dsp *t, const mw_dsp *ref, const char *variant)
             else
                 for (size_t i = 0; i < n; i++)
                     fb[off + PAD + i] = (float)((double)qa[off + i] * step);
-            ok &= same("dequant", variant, fa + off, fb + off, n, sizeof(float), s * 4 + off);
+            same(&ok, "dequant", variant, fa + off, fb + off, n, sizeof(float), s * 4 + off);
         }
     return ok;
 }
@@ -203,8 +205,8 @@ static int test_integrate(const mw_dsp *t, const mw_dsp *ref, const char *varian
                     pw[i] += x[i];
                 }
             }
-            ok &= same(fn, variant, da + off, db + off, n, sizeof(double), s * 4 + off);
-            ok &= same(fn, variant, dc + off, dd + off, n, sizeof(double), s * 4 + off);
+            same(&ok, fn, variant, da + off, db + off, n, sizeof(double), s * 4 + off);
+            same(&ok, fn, variant, dc + off, dd + off, n, sizeof(double), s * 4 + off);
         }
     return ok;
 }

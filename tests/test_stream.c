@@ -134,18 +134,15 @@ static void check_reset_and_seek(const mw_anim *a)
 /* The decoder picks its loops at open from what the CPU has, less
  * cpu_flags_off. Every choice must give the same bits: the portable loops
  * alone, and each twin alone (on a machine without a twin this compares
- * the portable loops with themselves; tests/test_dsp says which ran). The
- * cloth at this size spans several 256-vertex blocks and ends in a partial
- * one. */
-static void check_simd_twin(const mw_anim *a)
+ * the portable loops with themselves; tests/test_dsp says which ran), for
+ * a stream of encoder settings s. The cloth at this size spans several
+ * 256-vertex blocks and ends in a partial one. */
+static void check_simd_twin(const mw_anim *a, const mw_encoder_settings *s)
 {
     static const uint32_t offs[] = {MW_CPU_ALL, MW_CPU_ALL & ~MW_CPU_AVX2,
                                     MW_CPU_ALL & ~MW_CPU_AVX512};
-    mw_encoder_settings s;
-    mw_encoder_default_settings(&s);
-    s.rmse = 2e-5; /* many nonzero blocks */
     pktlist pk = {0};
-    CHECK(encode_anim(&s, a, &pk) == 0);
+    CHECK(encode_anim(s, a, &pk) == 0);
     size_t n = (size_t)a->num_vertices * 3 * a->num_frames;
     float *fast = malloc(n * sizeof(float)), *other = malloc(n * sizeof(float));
     uint64_t nf_fast = 0, nf_other = 0;
@@ -368,7 +365,12 @@ int main(void)
         return 1;
     CHECKF(a.num_vertices > 512 && a.num_vertices % 256 != 0, "cloth of %u vertices",
            a.num_vertices);
-    check_simd_twin(&a);
+    mw_encoder_default_settings(&s);
+    s.rmse = 2e-5; /* many nonzero blocks */
+    check_simd_twin(&a, &s);
+    mw_encoder_paper_settings(&s); /* the running sums of a pre-filter too */
+    s.prefilter = MW_PREFILTER_ACCELERATION;
+    check_simd_twin(&a, &s);
     mw_anim_free(&a);
     return check_done();
 }
