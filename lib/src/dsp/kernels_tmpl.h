@@ -11,7 +11,12 @@
 
 #include "dsp/dsp.h"
 
+/* Inlined into each wrapper, so that it is vectorised for the wrapper's target. */
+#if defined(__GNUC__)
 #define MW_KERNEL static inline __attribute__((always_inline))
+#else
+#define MW_KERNEL static inline
+#endif
 
 MW_KERNEL void madd_block_body(float *restrict out, const float *restrict base,
                                const float *restrict c, float w)
