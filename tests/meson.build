@@ -17,6 +17,7 @@ unit_tests = {
   'golden' : 'codec',
   'encoder_input' : 'codec',
   'truncation' : 'robustness',
+  'dsp' : 'dsp',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
