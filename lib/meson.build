@@ -17,6 +17,7 @@ lib_sources = files(
   'src/entropy/keyframe.c',    # the positions a segment starts from
   'src/entropy/coefcode.c',    # coding of coefficient nodes (both profiles)
   'src/encode/encoder.c',
+  'src/encode/settings.c',     # bounds of mw_encoder_settings
   'src/decode/decoder.c',
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',

@@ -14,6 +14,7 @@ unit_tests = {
   'simulate' : 'simulate',
   'codec' : 'codec',
   'stream' : 'codec',
+  'settings' : 'codec',
   'golden' : 'codec',
   'truncation' : 'robustness',
 }

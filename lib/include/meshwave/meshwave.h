@@ -114,11 +114,42 @@ typedef struct mw_encoder_settings {
 #define MW_MAX_LEVELS 16
 #define MW_LEVELS_DEFAULT 3
 
+/*
+ * The bounds of mw_encoder_settings, in one place: mw_encoder_settings_check
+ * applies exactly these, and the tool and the plugin take their option
+ * ranges from them. "Below" bounds are exclusive.
+ *   rmse            0 <= rmse < MW_RMSE_MAX; 0 only with a bpfv target or the
+ *                   paper profile
+ *   bpfv            0 <= bpfv < MW_BPFV_MAX (0 = off)
+ *   tolerance       finite (negative = not set)
+ *   keep            0 <= keep <= MW_KEEP_MAX (0 = not set)
+ *   step            0 <= step, finite (0 = derived)
+ *   segment_frames  0 ... MW_SEGMENT_FRAMES_MAX (0 = one tree)
+ *   total_frames    0 ... MW_TOTAL_FRAMES_MAX (0 = unknown)
+ *   fps_num/fps_den both at least 1
+ *   effort          0 ... MW_EFFORT_MAX; levels 0 ... MW_MAX_LEVELS
+ *   uniform_steps   0 or 1; profile, prefilter, order: one of their enums
+ * packet_bytes and reserved take any value.
+ */
+#define MW_RMSE_MAX 1.0
+#define MW_BPFV_MAX 1e6
+#define MW_KEEP_MAX 1.0
+/* The longest tree the format allows: 2^MW_MAX_LEVELS + 3 frames. */
+#define MW_SEGMENT_FRAMES_MAX ((1u << MW_MAX_LEVELS) + 3)
+#define MW_TOTAL_FRAMES_MAX ((uint64_t)1 << 40)
+
 /* Fills *s with the defaults of the default profile. */
 MW_API void mw_encoder_default_settings(mw_encoder_settings *s);
 
 /* Fills *s with the paper profile's defaults: velocity, keep 10%, Huffman. */
 MW_API void mw_encoder_paper_settings(mw_encoder_settings *s);
+
+/* Checks every field of *s against the bounds above. Returns MW_OK with
+ * *bad_field NULL, or MW_EINVAL with *bad_field the name of the first field
+ * out of range as spelled in mw_encoder_settings ("rmse", "segment_frames";
+ * "settings" when s is NULL). bad_field may be NULL. mw_encoder_open refuses
+ * exactly the settings this refuses. */
+MW_API int mw_encoder_settings_check(const mw_encoder_settings *s, const char **bad_field);
 
 typedef enum mw_packet_type {
     MW_PACKET_HEADER = 0, /* format, topology, first positions, parameters */
