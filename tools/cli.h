@@ -60,6 +60,9 @@ int cli_next(cli_args *a, const char **arg);
  * print a usage error naming the flag and return CLI_USAGE. */
 int cli_parse_double(const char *cmd, const char *flag, const char *s, double min,
                      double max, double *out);
+/* The same in [min, limit): limit itself is out of range. */
+int cli_parse_double_below(const char *cmd, const char *flag, const char *s, double min,
+                           double limit, double *out);
 int cli_parse_u64(const char *cmd, const char *flag, const char *s, uint64_t min,
                   uint64_t max, uint64_t *out);
 int cli_parse_u32(const char *cmd, const char *flag, const char *s, uint32_t min,
@@ -104,6 +107,38 @@ void cli_json_double(FILE *f, double v);
 
 /* Frame number of the first file of an OBJ sequence, as the library reads them. */
 #define CLI_SEQUENCE_FIRST 0
+
+/* ---- outputs that replace their targets only on success (output.c) ---- */
+
+typedef struct cli_output_file {
+    char *path; /* the target */
+    char *tmp;  /* the temporary beside it */
+} cli_output_file;
+
+/* The files one command writes; zero-initialise. */
+typedef struct cli_outputs {
+    cli_output_file *files;
+    size_t count, cap;
+} cli_outputs;
+
+/* Creates a temporary file beside path (same directory and extension, the
+ * mode a new file would get) that takes path's place at cli_outputs_finish.
+ * *tmp (may be NULL) is its name, owned by o. With f not NULL the file is
+ * opened in *f ("w+b"; the caller closes it before finishing), else the
+ * caller writes it by name. Prints and returns CLI_FAIL on error. */
+int cli_outputs_add(cli_outputs *o, const char *path, const char **tmp, FILE **f);
+/* ok: renames every temporary over its target, in the order added; else (or
+ * when a rename fails) removes the temporaries left. Frees; CLI_OK only when
+ * ok and every rename succeeded (printed otherwise). */
+int cli_outputs_finish(cli_outputs *o, int ok);
+/* 1 when a and b are the same existing file (device and inode, through
+ * symbolic links), whatever their names. */
+int cli_same_file(const char *a, const char *b);
+/* Refuses (a usage error, CLI_USAGE) an output that is the input under any
+ * name; for OBJ patterns, their first files are compared. '-' is never the
+ * same as anything. */
+int cli_check_not_input(const char *cmd, const char *input, mw_file_kind in_kind,
+                        const char *output, mw_file_kind out_kind);
 
 /* ---- .mwv record reader (mwvread.c) ---- */
 
@@ -206,7 +241,7 @@ typedef struct sink {
     const char *name;
     FILE *f;
     int is_stdout;
-    int created;         /* we made the file: remove it on failure */
+    cli_outputs out;     /* every file written, renamed into place at the end */
     int keep_topology;   /* NAME.obj beside is the input's own topology: leave it */
     int seekable;
     uint32_t num_vertices, num_triangles;
@@ -225,12 +260,11 @@ int sink_open(sink *k, const char *path, mw_file_kind kind, uint32_t num_vertice
               const uint32_t *triangles, uint32_t num_triangles, uint64_t frames, double fps);
 /* Writes one frame; CLI_OK or CLI_FAIL (printed). */
 int sink_write(sink *k, const float *xyz);
-/* Fixes the header if the count changed and closes; CLI_OK or CLI_FAIL.
- * With ok == 0 it only closes. */
+/* Fixes the header if the count changed, closes, and only then puts every
+ * file written (the point cache, NAME.obj beside it, each OBJ of a
+ * sequence) in place of the old ones; CLI_OK or CLI_FAIL. With ok == 0 it
+ * removes what it wrote and leaves every old file as it was. */
 int sink_close(sink *k, int ok);
-/* Writes NAME.obj (topology + this frame) beside a NAME.pc2 / NAME.mdd. */
-int write_topology_beside(const char *path, uint32_t num_vertices, const float *xyz,
-                          const uint32_t *triangles, uint32_t num_triangles);
 
 /* ---- commands ---- */
 

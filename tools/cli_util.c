@@ -120,8 +120,9 @@ int cli_next(cli_args *a, const char **arg)
     return found;
 }
 
-int cli_parse_double(const char *cmd, const char *flag, const char *s, double min,
-                     double max, double *out)
+/* below: max itself is out of range. */
+static int parse_double(const char *cmd, const char *flag, const char *s, double min,
+                        double max, int below, double *out)
 {
     char *end = NULL;
     if (!s || !*s || isspace((unsigned char)s[0]))
@@ -130,10 +131,23 @@ int cli_parse_double(const char *cmd, const char *flag, const char *s, double mi
     double v = strtod(s, &end);
     if (*end != '\0' || errno == ERANGE || !isfinite(v))
         return cli_usage_error(cmd, "%s: '%s' is not a number", flag, s);
-    if (v < min || v > max)
-        return cli_usage_error(cmd, "%s: %s is out of range [%g, %g]", flag, s, min, max);
+    if (v < min || v > max || (below && v == max))
+        return cli_usage_error(cmd, "%s: %s is out of range [%g, %g%c", flag, s, min, max,
+                               below ? ')' : ']');
     *out = v;
     return CLI_OK;
+}
+
+int cli_parse_double(const char *cmd, const char *flag, const char *s, double min,
+                     double max, double *out)
+{
+    return parse_double(cmd, flag, s, min, max, 0, out);
+}
+
+int cli_parse_double_below(const char *cmd, const char *flag, const char *s, double min,
+                           double limit, double *out)
+{
+    return parse_double(cmd, flag, s, min, limit, 1, out);
 }
 
 int cli_parse_u64(const char *cmd, const char *flag, const char *s, uint64_t min,
@@ -194,7 +208,7 @@ int cli_parse_fps(const char *cmd, const char *flag, const char *s, uint32_t *nu
         return CLI_OK;
     }
     double v;
-    if (cli_parse_double(cmd, flag, s, 1e-3, 1e6, &v) != CLI_OK)
+    if (cli_parse_double(cmd, flag, s, MW_FPS_MIN, MW_FPS_MAX, &v) != CLI_OK)
         return CLI_USAGE;
     /* Decimal rates as thousandths: 29.97 = 2997/100. */
     uint64_t a = (uint64_t)llround(v * 1000.0), b = 1000;

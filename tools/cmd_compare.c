@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -16,9 +17,17 @@ static const char compare_help[] =
     "works. Prints the KG error (percent), RMSE / bbox diagonal and max error / diagonal,\n"
     "the diagonal being the reference's over all frames.\n"
     "\n"
-    "  --topology MESH.obj   triangles for OBJ inputs (checked against the vertex count)\n"
-    "  --json                one JSON object: kg, rmse_diag, max_diag, diag, vertices, frames\n"
-    "  -h, --help            show this help\n";
+    "  --topology MESH.obj   triangles for OBJ inputs (an .obj with faces, checked against\n"
+    "                        the vertex count)\n"
+    "  --json                one JSON object: kg, rmse_diag, max_diag, diag, vertices,\n"
+    "                        frames, and undefined: the list of metrics that are undefined\n"
+    "  -h, --help            show this help\n"
+    "\n"
+    "Exit status 1 when an input holds a NaN or infinite position (the message names the\n"
+    "frame, vertex and value), and when a metric is undefined: its denominator is 0 while\n"
+    "the error is not (KG when the reference's vertices coincide in every frame, as with\n"
+    "one vertex; the others when its bounding box is a point). An undefined metric prints\n"
+    "as 'undefined', and in JSON as null with its name in \"undefined\"; it is never a number.\n";
 
 enum { O_TOPOLOGY, O_JSON, O_HELP };
 
@@ -126,25 +135,55 @@ int cmd_compare(int argc, char **argv)
 
     mw_metrics m;
     mw_metrics_acc_result(acc, &m);
+    /* The inputs are finite (source_next checks), so a metric is infinite
+     * only when its denominator is 0 while the error is not: a ratio with
+     * no meaning, printed as undefined, never as a number. */
+    const struct {
+        const char *name, *label, *unit;
+        double v;
+    } rows[] = {
+        {"kg", "kg", " %", m.kg},
+        {"rmse_diag", "rmse/diag", "", m.rmse_diag},
+        {"max_diag", "max/diag", "", m.max_diag},
+    };
+    enum { NROWS = sizeof rows / sizeof rows[0] };
+    int undefined = 0;
     if (json) {
-        printf("{\"kg\": ");
-        cli_json_double(stdout, m.kg);
-        printf(", \"rmse_diag\": ");
-        cli_json_double(stdout, m.rmse_diag);
-        printf(", \"max_diag\": ");
-        cli_json_double(stdout, m.max_diag);
-        printf(", \"diag\": ");
+        printf("{");
+        for (int i = 0; i < NROWS; i++) {
+            printf("\"%s\": ", rows[i].name);
+            cli_json_double(stdout, rows[i].v);
+            printf(", ");
+        }
+        printf("\"diag\": ");
         cli_json_double(stdout, m.diag);
-        printf(", \"vertices\": %u, \"frames\": %llu}\n", ref.num_vertices,
+        printf(", \"vertices\": %u, \"frames\": %llu, \"undefined\": [", ref.num_vertices,
                (unsigned long long)ref.produced);
+        for (int i = 0; i < NROWS; i++)
+            if (!isfinite(rows[i].v))
+                printf("%s\"%s\"", undefined++ ? ", " : "", rows[i].name);
+        printf("]}\n");
     } else {
         printf("vertices    %u\n", ref.num_vertices);
         printf("frames      %llu\n", (unsigned long long)ref.produced);
         printf("diag        %.6g\n", m.diag);
-        printf("kg          %.6g %%\n", m.kg);
-        printf("rmse/diag   %.6g\n", m.rmse_diag);
-        printf("max/diag    %.6g\n", m.max_diag);
+        for (int i = 0; i < NROWS; i++) {
+            if (isfinite(rows[i].v)) {
+                printf("%-11s %.6g%s\n", rows[i].label, rows[i].v, rows[i].unit);
+            } else {
+                printf("%-11s undefined\n", rows[i].label);
+                undefined++;
+            }
+        }
     }
+    if (!isfinite(m.kg))
+        cli_error("kg is undefined: the reference's vertices coincide in every frame (a "
+                  "single vertex, say) and %s differs from it", test.name);
+    if (!isfinite(m.rmse_diag) || !isfinite(m.max_diag))
+        cli_error("rmse/diag and max/diag are undefined: the reference's bounding box is a "
+                  "point (diagonal 0) and %s differs from it", test.name);
+    if (undefined)
+        status = CLI_FAIL;
     if (fflush(stdout) != 0) {
         cli_error("stdout: write error: %s", strerror(errno));
         status = CLI_FAIL;

@@ -1,5 +1,5 @@
 /* meshwave decode and meshwave convert: frames from a source to a sink. */
-#define _XOPEN_SOURCE 700 /* realpath */
+#define _POSIX_C_SOURCE 200809L
 
 #include <stdlib.h>
 #include <string.h>
@@ -85,16 +85,14 @@ static int transcode(const char *cmd, const char *input, const char *output,
     }
     sink_opened = 1;
     /* convert a.pc2 -o a.mdd: a.obj beside the output is the input's own
-     * topology file; leave it as it is. */
+     * topology file (or, for convert a.obj -o a.pc2, the input itself);
+     * leave it as it is. */
     const char *topo_in = so->topology ? so->topology : src.topo_path;
-    if (topo_in && (out_kind == MW_FILE_PC2 || out_kind == MW_FILE_MDD) &&
-        strcmp(output, "-") != 0) {
+    if ((out_kind == MW_FILE_PC2 || out_kind == MW_FILE_MDD) && strcmp(output, "-") != 0) {
         char *beside = cli_replace_ext(output, ".obj");
-        char *a = beside ? realpath(beside, NULL) : NULL, *b = realpath(topo_in, NULL);
-        if (a && b && strcmp(a, b) == 0)
+        if (beside && ((topo_in && cli_same_file(beside, topo_in)) ||
+                       (strcmp(input, "-") != 0 && cli_same_file(beside, input))))
             dst.keep_topology = 1;
-        free(a);
-        free(b);
         free(beside);
     }
 
@@ -221,8 +219,8 @@ static int run(int argc, char **argv, int is_decode)
     mw_file_kind out_kind = MW_FILE_UNKNOWN;
     if (output_kind(cmd, output, format, &out_kind) != CLI_OK)
         return CLI_USAGE;
-    if (strcmp(input, "-") != 0 && strcmp(input, output) == 0)
-        return cli_usage_error(cmd, "INPUT and OUTPUT are the same file");
+    if (cli_check_not_input(cmd, input, in_kind, output, out_kind) != CLI_OK)
+        return CLI_USAGE;
     so.topology = topology;
     so.auto_topology = !is_decode;
     return transcode(cmd, input, output, out_kind, &so, verbose);

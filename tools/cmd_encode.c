@@ -163,6 +163,23 @@ static void fps_fraction(double fps, uint32_t *num, uint32_t *den)
     *den = a ? (uint32_t)b : 1;
 }
 
+/* The flag that sets a field of mw_encoder_settings, for messages. */
+static const char *option_name(const char *field)
+{
+    static const char *const names[][2] = {
+        {"profile", "--profile"},     {"prefilter", "--prefilter"}, {"order", "--order"},
+        {"segment_frames", "--segment"}, {"total_frames", "the input's frame count"},
+        {"fps_num", "--fps"},         {"fps_den", "--fps"},         {"rmse", "--rmse"},
+        {"bpfv", "--bpfv"},           {"tolerance", "--tolerance"}, {"keep", "--keep"},
+        {"step", "--step"},           {"effort", "--effort"},       {"levels", "--levels"},
+        {"uniform_steps", "--uniform-steps"},
+    };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (strcmp(field, names[i][0]) == 0)
+            return names[i][1];
+    return field;
+}
+
 int cmd_encode(int argc, char **argv)
 {
     const char *cmd = "encode";
@@ -214,6 +231,8 @@ int cmd_encode(int argc, char **argv)
         return cli_usage_error(cmd, "the output '%s' must be a .mwv file or '-'", output);
     if (cli_kind(input, NULL) == MW_FILE_UNKNOWN)
         return cli_usage_error(cmd, "cannot tell the format of '%s' from its name", input);
+    if (cli_check_not_input(cmd, input, cli_kind(input, NULL), output, MW_FILE_MWV) != CLI_OK)
+        return CLI_USAGE;
 
     /* Settings: the profile's defaults, then the flags. */
     static const char *const profiles[] = {"default", "paper"};
@@ -238,7 +257,7 @@ int cmd_encode(int argc, char **argv)
         s.order = (mw_order)v;
     }
     if (rmse) {
-        if (cli_parse_double(cmd, "--rmse", rmse, 1e-12, 1.0, &s.rmse) != CLI_OK)
+        if (cli_parse_double_below(cmd, "--rmse", rmse, 1e-12, MW_RMSE_MAX, &s.rmse) != CLI_OK)
             return CLI_USAGE;
         s.bpfv = 0.0;
     }
@@ -247,12 +266,13 @@ int cmd_encode(int argc, char **argv)
     if (tolerance &&
         cli_parse_double(cmd, "--tolerance", tolerance, 0.0, 1e30, &s.tolerance) != CLI_OK)
         return CLI_USAGE;
-    if (keep && cli_parse_double(cmd, "--keep", keep, 1e-9, 1.0, &s.keep) != CLI_OK)
+    if (keep && cli_parse_double(cmd, "--keep", keep, 1e-9, MW_KEEP_MAX, &s.keep) != CLI_OK)
         return CLI_USAGE;
     if (step && cli_parse_double(cmd, "--step", step, 1e-30, 1e30, &s.step) != CLI_OK)
         return CLI_USAGE;
     if (segment &&
-        cli_parse_u32(cmd, "--segment", segment, 0, UINT32_MAX, &s.segment_frames) != CLI_OK)
+        cli_parse_u32(cmd, "--segment", segment, 0, MW_SEGMENT_FRAMES_MAX,
+                      &s.segment_frames) != CLI_OK)
         return CLI_USAGE;
     if (segment && s.segment_frames == 1)
         return cli_usage_error(cmd, "--segment: a segment needs at least 2 frames");
@@ -288,14 +308,29 @@ int cmd_encode(int argc, char **argv)
     } else if (src.fps > 0) {
         fps_fraction(src.fps, &s.fps_num, &s.fps_den);
     } else {
+        if (src.kind == MW_FILE_MDD && src.num_frames >= 2)
+            cli_warn("%s: the frame times give no rate between %g and %g fps (not evenly "
+                     "spaced, or too close); encoding at 25 fps (--fps sets it)", src.name,
+                     MW_FPS_MIN, MW_FPS_MAX);
         s.fps_num = 25;
         s.fps_den = 1;
+    }
+
+    const char *field;
+    if (mw_encoder_settings_check(&s, &field) != MW_OK) {
+        /* The flags are parsed within the library's bounds, so this is a
+         * value that came from the input, such as its frame count. */
+        cli_error("%s: cannot encode: the setting %s (%s) is out of range (see "
+                  "'meshwave encode --help')", src.name, option_name(field), field);
+        source_close(&src);
+        return CLI_FAIL;
     }
 
     int status = CLI_FAIL;
     mw_encoder *enc = NULL;
     float *xyz = NULL;
     writer w = {0};
+    cli_outputs outs = {0};
     w.name = cli_display_name(output, 1);
     int to_stdout = strcmp(output, "-") == 0;
     int e = mw_encoder_open(&enc, &s, src.num_vertices, src.triangles, src.num_triangles);
@@ -308,11 +343,10 @@ int cmd_encode(int argc, char **argv)
         cli_error("%s: %s", src.name, mw_strerror(MW_ENOMEM));
         goto done;
     }
-    w.f = to_stdout ? stdout : fopen(output, "wb");
-    if (!w.f) {
-        cli_error("%s: %s", output, strerror(errno));
+    if (to_stdout)
+        w.f = stdout;
+    else if (cli_outputs_add(&outs, output, NULL, &w.f) != CLI_OK)
         goto done;
-    }
 
     cli_progress progress;
     cli_progress_init(&progress, cmd);
@@ -352,24 +386,22 @@ int cmd_encode(int argc, char **argv)
         goto done;
     }
     status = CLI_OK;
-    if (verbose || isatty(STDERR_FILENO)) {
+
+done:
+    if (w.f && !to_stdout && fclose(w.f) != 0 && status == CLI_OK) {
+        cli_error("%s: write error: %s", w.name, strerror(errno));
+        status = CLI_FAIL;
+    }
+    if (cli_outputs_finish(&outs, status == CLI_OK) != CLI_OK)
+        status = CLI_FAIL; /* the old OUT.mwv stays unless this one is whole */
+    if (status == CLI_OK && (verbose || isatty(STDERR_FILENO))) {
         double dt = cli_now() - t0;
         fprintf(stderr,
                 "encode: %s: %llu bytes, %.4g bpfv, %u vertices x %llu frames, %llu packets, "
                 "%.2f s\n",
                 w.name, (unsigned long long)w.bytes,
-                mw_bpfv(w.bytes, src.num_vertices, frames), src.num_vertices,
-                (unsigned long long)frames, (unsigned long long)w.packets, dt);
-    }
-
-done:
-    if (w.f && !to_stdout) {
-        if (fclose(w.f) != 0 && status == CLI_OK) {
-            cli_error("%s: write error: %s", w.name, strerror(errno));
-            status = CLI_FAIL;
-        }
-        if (status != CLI_OK)
-            remove(output);
+                mw_bpfv(w.bytes, src.num_vertices, src.produced), src.num_vertices,
+                (unsigned long long)src.produced, (unsigned long long)w.packets, dt);
     }
     free(w.buf);
     free(xyz);

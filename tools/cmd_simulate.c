@@ -62,7 +62,7 @@ int cmd_simulate(int argc, char **argv)
                 return CLI_USAGE;
             break;
         case O_FPS:
-            if (cli_parse_double(cmd, "--fps", arg, 1e-3, 1e6, &fps) != CLI_OK)
+            if (cli_parse_double(cmd, "--fps", arg, MW_FPS_MIN, MW_FPS_MAX, &fps) != CLI_OK)
                 return CLI_USAGE;
             break;
         case O_HELP: fputs(simulate_help, stdout); return CLI_OK;
@@ -109,34 +109,27 @@ int cmd_simulate(int argc, char **argv)
         cli_error("simulate %s: %s", pattern, mw_strerror(e));
         return e == MW_EINVAL ? CLI_USAGE : CLI_FAIL;
     }
-    mw_anim anim;
-    memset(&anim, 0, sizeof anim);
+    /* Frame by frame into a sink: only one frame is held, and the old
+     * output stays until the last frame is written. */
     uint32_t nv = mw_sim_num_vertices(sim), nt = mw_sim_num_triangles(sim);
-    e = mw_anim_alloc(&anim, nv, frames, nt);
-    if (e != MW_OK) {
-        cli_error("simulate %s: %u vertices x %u frames: %s", pattern, nv, frames,
-                  mw_strerror(e));
+    float *xyz = malloc((size_t)nv * 3 * sizeof(float));
+    if (!xyz) {
+        cli_error("simulate %s: %s", pattern, mw_strerror(MW_ENOMEM));
         mw_sim_close(&sim);
         return CLI_FAIL;
     }
-    if (nt)
-        memcpy(anim.triangles, mw_sim_triangles(sim), (size_t)nt * 3 * sizeof(uint32_t));
-    anim.fps = fps;
+    sink dst;
+    int ok = sink_open(&dst, output, kind, nv, mw_sim_triangles(sim), nt, frames, fps) == CLI_OK;
     cli_progress progress;
     cli_progress_init(&progress, cmd);
-    for (uint32_t f = 0; f < frames; f++) {
-        mw_sim_next_frame(sim, anim.positions + (size_t)f * nv * 3);
+    for (uint32_t f = 0; ok && f < frames; f++) {
+        mw_sim_next_frame(sim, xyz);
+        ok = sink_write(&dst, xyz) == CLI_OK;
         cli_progress_update(&progress, f + 1, frames);
     }
     cli_progress_done(&progress);
+    int r = sink_close(&dst, ok);
+    free(xyz);
     mw_sim_close(&sim);
-    mw_io_error err;
-    err.message[0] = '\0';
-    e = mw_anim_write(&anim, output, 1, &err);
-    mw_anim_free(&anim);
-    if (e != MW_OK) {
-        cli_error("%s", err.message[0] ? err.message : mw_strerror(e));
-        return CLI_FAIL;
-    }
-    return CLI_OK;
+    return ok ? r : CLI_FAIL;
 }

@@ -2,6 +2,8 @@
  * Frame sinks: PC2 and MDD are written frame by frame (the header is fixed
  * up at the end when the frame count turned out different and the output
  * can seek), OBJ sequences one file per frame, and a single OBJ takes frame 0.
+ * Every file goes through cli_outputs: nothing replaces an old file before
+ * the last frame is in.
  */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
@@ -14,28 +16,29 @@
 
 #include "cli.h"
 
-int write_topology_beside(const char *path, uint32_t num_vertices, const float *xyz,
-                          const uint32_t *triangles, uint32_t num_triangles)
+/* Writes one frame with the triangles as an OBJ that replaces target at
+ * sink_close. */
+static int write_obj(sink *k, const char *target, const float *xyz)
 {
-    char *obj = cli_replace_ext(path, ".obj");
-    if (!obj) {
-        cli_error("%s: %s", path, mw_strerror(MW_ENOMEM));
+    const char *tmp;
+    if (cli_outputs_add(&k->out, target, &tmp, NULL) != CLI_OK)
         return CLI_FAIL;
-    }
     mw_anim a;
     memset(&a, 0, sizeof a);
-    a.num_vertices = num_vertices;
+    a.num_vertices = k->num_vertices;
     a.num_frames = 1;
-    a.num_triangles = num_triangles;
+    a.num_triangles = k->num_triangles;
     a.positions = (float *)xyz;
-    a.triangles = (uint32_t *)triangles;
+    a.triangles = (uint32_t *)k->triangles;
+    a.fps = k->fps;
     mw_io_error err;
     err.message[0] = '\0';
-    int e = mw_anim_write(&a, obj, 0, &err);
-    if (e != MW_OK)
-        cli_error("%s", err.message[0] ? err.message : mw_strerror(e));
-    free(obj);
-    return e == MW_OK ? CLI_OK : CLI_FAIL;
+    int e = mw_anim_write(&a, tmp, 0, &err);
+    if (e != MW_OK) {
+        cli_error("%s: %s", target, err.message[0] ? err.message : mw_strerror(e));
+        return CLI_FAIL;
+    }
+    return CLI_OK;
 }
 
 /* The header of an MDD: counts then one time per frame. */
@@ -115,13 +118,8 @@ int sink_open(sink *k, const char *path, mw_file_kind kind, uint32_t num_vertice
     if (strcmp(path, "-") == 0) {
         k->f = stdout;
         k->is_stdout = 1;
-    } else {
-        k->f = fopen(path, "w+b"); /* read back when the header grows */
-        if (!k->f) {
-            cli_error("%s: %s", path, strerror(errno));
-            return CLI_FAIL;
-        }
-        k->created = 1;
+    } else if (cli_outputs_add(&k->out, path, NULL, &k->f) != CLI_OK) {
+        return CLI_FAIL; /* opened "w+b": read back when the header grows */
     }
     k->seekable = fseeko(k->f, 0, SEEK_CUR) == 0 && ftello(k->f) == 0;
     k->buf = malloc((size_t)num_vertices * 12);
@@ -152,19 +150,7 @@ int sink_write(sink *k, const float *xyz)
             k->written++; /* one OBJ holds frame 0 only */
             return CLI_OK;
         }
-        mw_anim a;
-        memset(&a, 0, sizeof a);
-        a.num_vertices = k->num_vertices;
-        a.num_frames = 1;
-        a.num_triangles = k->num_triangles;
-        a.positions = (float *)xyz;
-        a.triangles = (uint32_t *)k->triangles;
-        a.fps = k->fps;
-        mw_io_error err;
-        err.message[0] = '\0';
-        int e = mw_anim_write(&a, out, 0, &err);
-        if (e != MW_OK) {
-            cli_error("%s", err.message[0] ? err.message : mw_strerror(e));
+        if (write_obj(k, out, xyz) != CLI_OK) {
             k->failed = 1;
             return CLI_FAIL;
         }
@@ -172,8 +158,12 @@ int sink_write(sink *k, const float *xyz)
         return CLI_OK;
     }
     if (k->written == 0 && k->num_triangles > 0 && !k->is_stdout && !k->keep_topology) {
-        if (write_topology_beside(k->path, k->num_vertices, xyz, k->triangles,
-                                  k->num_triangles) != CLI_OK) {
+        char *obj = cli_replace_ext(k->path, ".obj");
+        int r = obj ? write_obj(k, obj, xyz) : CLI_FAIL;
+        if (!obj)
+            cli_error("%s: %s", k->name, mw_strerror(MW_ENOMEM));
+        free(obj);
+        if (r != CLI_OK) {
             k->failed = 1;
             return CLI_FAIL;
         }
@@ -266,7 +256,7 @@ int sink_close(sink *k, int ok)
     k->f = NULL;
     free(k->buf);
     k->buf = NULL;
-    if (k->created && (!ok || k->failed || r != CLI_OK))
-        remove(k->path); /* no half-written point cache left behind */
+    if (cli_outputs_finish(&k->out, ok && !k->failed && r == CLI_OK) != CLI_OK)
+        r = CLI_FAIL;
     return k->failed ? CLI_FAIL : r;
 }

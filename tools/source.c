@@ -8,7 +8,6 @@
 #define _FILE_OFFSET_BITS 64
 
 #include <errno.h>
-#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +22,18 @@ void source_default_opts(source_opts *o)
 }
 
 /* ---- topology from an OBJ ---- */
+
+/* --topology names the triangles: a file without any (a point cache, an
+ * OBJ of points) is a mistake, not a mesh of 0 triangles. */
+static int check_topology(const source *s)
+{
+    if (s->opts.topology && s->num_triangles == 0) {
+        cli_error("%s: --topology: no triangles (it needs an .obj with f lines)",
+                  s->opts.topology);
+        return CLI_FAIL;
+    }
+    return CLI_OK;
+}
 
 static int load_topology(source *s, const char *path, int automatic)
 {
@@ -46,7 +57,7 @@ static int load_topology(source *s, const char *path, int automatic)
 static int find_topology(source *s)
 {
     if (s->opts.topology)
-        return load_topology(s, s->opts.topology, 0);
+        return load_topology(s, s->opts.topology, 0) == CLI_OK ? check_topology(s) : CLI_FAIL;
     if (!s->opts.auto_topology)
         return CLI_OK;
     s->topo_path = cli_replace_ext(s->path, ".obj");
@@ -61,41 +72,23 @@ static int find_topology(source *s)
 
 /* ---- PC2 / MDD, streamed from the file ---- */
 
-/* An MDD stores a time per frame: evenly spaced times give the rate, snapped
- * to a whole or NTSC rate as float32 times suggest. 0 when they do not. */
+/* An MDD stores a time per frame (big-endian float32 after the counts); the
+ * library says which rate they give, if any. */
 static double mdd_fps(FILE *f, uint32_t frames)
 {
-    if (frames < 2)
-        return 0.0;
     uint8_t *b = malloc((size_t)frames * 4);
+    float *t = malloc((size_t)frames * sizeof(float));
     double fps = 0.0;
-    if (b && fseeko(f, 8, SEEK_SET) == 0 && fread(b, 4, frames, f) == frames) {
-        float t0, t1;
-        uint32_t u = (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | b[3];
-        memcpy(&t0, &u, 4);
-        const uint8_t *q = b + 4 * ((size_t)frames - 1);
-        u = (uint32_t)q[0] << 24 | (uint32_t)q[1] << 16 | (uint32_t)q[2] << 8 | q[3];
-        memcpy(&t1, &u, 4);
-        double step = ((double)t1 - t0) / (frames - 1);
-        int even = isfinite(step) && step > 0;
-        for (uint32_t i = 0; even && i < frames; i++) {
-            q = b + 4 * (size_t)i;
-            u = (uint32_t)q[0] << 24 | (uint32_t)q[1] << 16 | (uint32_t)q[2] << 8 | q[3];
-            float t;
-            memcpy(&t, &u, 4);
-            double tol = 1e-3 * step + 4 * FLT_EPSILON * fabs((double)t);
-            even = isfinite(t) && fabs(t - (t0 + i * step)) <= tol;
+    if (b && t && fseeko(f, 8, SEEK_SET) == 0 && fread(b, 4, frames, f) == frames) {
+        for (uint32_t i = 0; i < frames; i++) {
+            const uint8_t *q = b + 4 * (size_t)i;
+            uint32_t u = (uint32_t)q[0] << 24 | (uint32_t)q[1] << 16 | (uint32_t)q[2] << 8 | q[3];
+            memcpy(&t[i], &u, 4);
         }
-        if (even) {
-            fps = 1.0 / step;
-            double whole = floor(fps + 0.5), ntsc = floor(fps * 1.001 + 0.5);
-            if (whole > 0 && fabs(fps - whole) <= 1e-5 * fps)
-                fps = whole;
-            else if (ntsc > 0 && fabs(fps - ntsc / 1.001) <= 1e-5 * fps)
-                fps = ntsc * 1000.0 / 1001.0;
-        }
+        fps = mw_mdd_fps_from_times(t, frames);
     }
     free(b);
+    free(t);
     return fps;
 }
 
@@ -228,7 +221,7 @@ static int anim_open(source *s)
     s->num_triangles = s->anim.num_triangles;
     s->triangles = s->anim.triangles;
     s->fps = s->anim.fps;
-    return CLI_OK;
+    return check_topology(s);
 }
 
 static int anim_next(source *s, float *xyz)
@@ -475,6 +468,10 @@ int source_open(source *s, const char *path, const source_opts *o)
     s->name = cli_display_name(path, 0);
     s->opts = *o;
     s->kind = cli_kind(path, NULL);
+    if (o->topology && cli_kind(o->topology, NULL) != MW_FILE_OBJ) {
+        cli_error("%s: --topology takes an .obj mesh with faces", o->topology);
+        return CLI_FAIL;
+    }
     switch (s->kind) {
     case MW_FILE_PC2:
     case MW_FILE_MDD:
@@ -491,20 +488,41 @@ int source_open(source *s, const char *path, const source_opts *o)
     }
 }
 
+/* Every command refuses a non-finite position, naming where it is: the
+ * encoder cannot code one and a metric over one means nothing. */
+static int check_finite(const source *s, const float *xyz)
+{
+    static const char axis[] = "xyz";
+    for (size_t i = 0; i < (size_t)s->num_vertices * 3; i++) {
+        if (!isfinite(xyz[i])) {
+            cli_error("%s: frame %llu, vertex %zu: %c = %g is not a finite position", s->name,
+                      (unsigned long long)(s->produced - 1), i / 3, axis[i % 3],
+                      (double)xyz[i]);
+            return -1;
+        }
+    }
+    return 1;
+}
+
 int source_next(source *s, float *xyz)
 {
+    int r;
     switch (s->kind) {
     case MW_FILE_PC2:
     case MW_FILE_MDD:
-        return cache_next(s, xyz);
+        r = cache_next(s, xyz);
+        break;
     case MW_FILE_OBJ:
     case MW_FILE_OBJ_SEQUENCE:
-        return anim_next(s, xyz);
+        r = anim_next(s, xyz);
+        break;
     case MW_FILE_MWV:
-        return mwv_next_frame(s, xyz);
+        r = mwv_next_frame(s, xyz);
+        break;
     default:
         return -1;
     }
+    return r == 1 ? check_finite(s, xyz) : r;
 }
 
 int source_finish(source *s)

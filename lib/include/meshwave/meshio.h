@@ -90,6 +90,18 @@ MW_API int mw_obj_read_memory(mw_anim *a, const char *text, size_t size,
                               const mw_io_limits *limits, const char *name,
                               mw_io_error *err);
 
+/* The frame rates a file's times are believed to give; a rate outside is
+ * taken as "the file does not say". The tool's --fps takes the same range. */
+#define MW_FPS_MIN 1e-3
+#define MW_FPS_MAX 1e6
+
+/* The frame rate MDD frame times (seconds) give: 1 / step, snapped to the
+ * whole, NTSC (N * 1000/1001) or 1/1000 rate float32 times were probably
+ * written from, when they are evenly spaced and increasing. 0 when they are
+ * not, or when the rate is outside [MW_FPS_MIN, MW_FPS_MAX] (times 1e-30 s
+ * apart). For streaming readers that hold the times themselves. */
+MW_API double mw_mdd_fps_from_times(const float *times, uint32_t num_frames);
+
 /* Header fields of a PC2 or MDD, for streaming parsers. */
 typedef struct mw_cache_header {
     uint32_t num_vertices;

@@ -79,10 +79,6 @@ int mw_mdd_write_file(const mw_anim *a, const char *path, mw_io_error *err);
 /* Writes frame `frame` of a with its triangles. */
 int mw_obj_write_file(const mw_anim *a, uint32_t frame, const char *path, mw_io_error *err);
 
-/* fps from MDD frame times, in seconds: 1 / step when they are uniformly
- * spaced and increasing, else 0. */
-double mw_mdd_fps_from_times(const float *times, uint32_t num_frames);
-
 /* Closes f after a write, reporting MW_EIO naming path if the stream saw an
  * error or fclose fails. */
 int mw_io_close_written(FILE *f, const char *path, mw_io_error *err);

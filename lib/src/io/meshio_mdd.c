@@ -73,6 +73,8 @@ double mw_mdd_fps_from_times(const float *times, uint32_t num_frames)
             return 0;
     }
     double fps = 1.0 / step;
+    if (!(fps >= MW_FPS_MIN && fps <= MW_FPS_MAX))
+        return 0; /* no camera runs at 1e30 fps: these times say nothing */
     /* Times are float32: snap to the integer, NTSC (N * 1000/1001) or
      * 1/1000 rate they were very probably written from. */
     double whole = floor(fps + 0.5);
