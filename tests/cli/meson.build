@@ -12,6 +12,8 @@ cli_tests = [
   'truncate',   # decode --truncate with wait and play
   'stdio',      # '-' as input and output
   'data',       # the shared cow sequence, when present (else skipped)
+  'outputs',    # old files stay whole on every failure; output = input refused
+  'checks',     # non-finite input, undefined metrics, --topology, setting bounds
 ]
 
 if bash.found() and python3.found()
