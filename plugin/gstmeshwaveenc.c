@@ -956,7 +956,7 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
   g_object_class_install_property (gobject_class, PROP_RMSE,
       g_param_spec_double ("rmse", "RMSE",
           "Target RMS error / bounding-box diagonal (default profile)",
-          1e-12, 0.999, DEFAULT_RMSE, flags));
+          1e-12, MW_RMSE_MAX * (1.0 - DBL_EPSILON), DEFAULT_RMSE, flags));
   /**
    * GstMeshwaveEnc:bpfv:
    *
@@ -1003,7 +1003,7 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
   g_object_class_install_property (gobject_class, PROP_KEEP,
       g_param_spec_double ("keep", "Keep",
           "Paper profile: fraction of coefficients kept (0 = the profile's)",
-          0.0, 1.0, DEFAULT_KEEP, flags));
+          0.0, MW_KEEP_MAX, DEFAULT_KEEP, flags));
   /**
    * GstMeshwaveEnc:step:
    *
@@ -1033,8 +1033,8 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
   g_object_class_install_property (gobject_class, PROP_SEGMENT,
       g_param_spec_uint ("segment", "Segment",
           "Frames per independent tree (0 = the whole animation, pushed at "
-          "EOS; at least 2 otherwise)", 0, MAX_TREE_FRAMES, DEFAULT_SEGMENT,
-          flags));
+          "EOS; at least 2 otherwise)", 0, MW_SEGMENT_FRAMES_MAX,
+          DEFAULT_SEGMENT, flags));
   /**
    * GstMeshwaveEnc:packet-size:
    *
