@@ -27,7 +27,9 @@ static const char decode_help[] =
     "  -h, --help            show this help\n"
     "\n"
     "With wait, a corrupt record, a packet the decoder rejects or a stream that ends early\n"
-    "is an error (exit 1).\n";
+    "is an error (exit 1). Outputs (with NAME.obj, and every file of a sequence) replace\n"
+    "the old files only when the whole decode succeeded: after a failure those stay as\n"
+    "they were.\n";
 
 static const char convert_help[] =
     "usage: meshwave convert INPUT -o OUTPUT [--topology MESH.obj]\n"
@@ -36,7 +38,8 @@ static const char convert_help[] =
     "from 0) and a single .obj (frame 0 only); a .mwv INPUT is decoded ('-' reads one from\n"
     "stdin). A .pc2 or .mdd OUTPUT gets NAME.obj with the topology beside it when the input\n"
     "has triangles. '-o -' writes a PC2 to stdout (--format mdd for MDD).\n"
-    "To write a .mwv, use 'meshwave encode'.\n"
+    "To write a .mwv, use 'meshwave encode'. Outputs replace the old files only when the\n"
+    "whole conversion succeeded; an OUTPUT that is the INPUT under any name is refused.\n"
     "\n"
     "  -o, --output FILE     where the frames go\n"
     "  --topology MESH.obj   the triangles (default: NAME.obj beside a NAME.pc2/NAME.mdd input)\n"

@@ -23,7 +23,8 @@ static const char encode_help[] =
     "  -o, --output FILE     the .mwv to write, or '-' for stdout\n"
     "  --topology MESH.obj   the triangles (default: NAME.obj beside NAME.pc2/NAME.mdd, if any)\n"
     "  --fps N               frame rate: 25, 29.97 or 30000/1001 (default: the file's, else 25)\n"
-    "  --rmse R              target RMS error / bbox diagonal (default profile: 1e-4)\n"
+    "  --rmse R              target RMS error / bbox diagonal, 1e-12 <= R < 1 (default\n"
+    "                        profile: 1e-4)\n"
     "  --bpfv B              target bits per vertex per frame instead of --rmse\n"
     "  --effort N            0: round coefficients to nearest (default, fastest); 1: trade\n"
     "                        error for bits value by value (about 5% smaller at the same\n"
@@ -32,9 +33,9 @@ static const char encode_help[] =
     "                        uniform quantiser, Huffman: the published chain)\n"
     "  --order NAME          time (frames complete in order; default), depth-first (the\n"
     "                        paper's), progressive (coarse to fine over each segment)\n"
-    "  --segment FRAMES      frames per independent tree (0 = one tree; default). Without\n"
-    "                        --levels, a tree may also be cut where the motion comes to\n"
-    "                        rest, which codes it smaller\n"
+    "  --segment FRAMES      frames per independent tree, 2..65539 (0 = one tree; default).\n"
+    "                        Without --levels, a tree may also be cut where the motion\n"
+    "                        comes to rest, which codes it smaller\n"
     "  --levels N            wavelet levels per segment, 1..16 (default profile: chosen\n"
     "                        per segment from 1..3 by measuring; paper: 16 = all). A node\n"
     "                        spans about 2^(N+2) frames: fewer levels make frames complete\n"
@@ -54,7 +55,10 @@ static const char encode_help[] =
     "  --step S              quantiser step (default: derived from the threshold)\n"
     "\n"
     "At the end a summary (bytes, bpfv counting every byte of the file including the\n"
-    "topology, time) goes to stderr when it is a terminal or with -v.\n";
+    "topology, time) goes to stderr when it is a terminal or with -v. OUT.mwv is replaced\n"
+    "only when the whole stream is written: after a failure the old one is left as it was.\n"
+    "A NaN or infinite position is an error naming its frame, vertex and value. An MDD\n"
+    "whose frame times give no rate is encoded at 25 fps with a warning (--fps sets one).\n";
 
 enum {
     O_OUTPUT, O_TOPOLOGY, O_FPS, O_RMSE, O_BPFV, O_PROFILE, O_PREFILTER, O_TOLERANCE,

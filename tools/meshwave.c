@@ -35,7 +35,10 @@ static const char usage[] =
     "  '-o -' writes the .mwv to stdout for encode, and a PC2 (or --format mdd) for decode\n"
     "  and convert. OBJ outputs and simulate need real files.\n"
     "\n"
-    "Exit status: 0 success, 1 bad input or I/O failure, 2 usage error.\n";
+    "Outputs replace the old files only when the whole command succeeded.\n"
+    "\n"
+    "Exit status: 0 success, 1 bad input or I/O failure (compare: also a metric that is\n"
+    "undefined), 2 usage error.\n";
 
 typedef struct command {
     const char *name;
