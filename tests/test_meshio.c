@@ -866,6 +866,15 @@ static void test_mdd_malformed(void)
     CHECK(mw_mdd_read_memory(&a, bad, full, NULL, "still", &e) == MW_OK);
     CHECK(a.fps == 0);
     mw_anim_free(&a);
+    /* Times 1e-30 s apart are even but give no believable rate. */
+    const float tiny[CF] = {0.0f, 1e-30f, 2e-30f, 3e-30f};
+    build_mdd(bad, CV, CF, tiny, pos);
+    CHECK(mw_mdd_read_memory(&a, bad, full, NULL, "tiny", &e) == MW_OK);
+    CHECKF(a.fps == 0, "times 1e-30 s apart: fps %g", a.fps);
+    mw_anim_free(&a);
+    CHECK(mw_mdd_fps_from_times(tiny, CF) == 0);
+    const float slow[CF] = {0.0f, 2000.0f, 4000.0f, 6000.0f};
+    CHECK(mw_mdd_fps_from_times(slow, CF) == 0); /* 1 / 2000 fps < MW_FPS_MIN */
     /* Times from 1 / fps (Blender starts at its first frame number). */
     const float late[CF] = {1.0f / 30, 2.0f / 30, 3.0f / 30, 4.0f / 30};
     build_mdd(bad, CV, CF, late, pos);
