@@ -161,6 +161,13 @@ ln -sf a.pc2 "$T/link.pc2"
 run 2 "$MW" convert "$T/a.pc2" -o "$T/link.pc2"
 err_has "is the input"
 cmp -s "$T/a.pc2" "$T/keep.pc2" || fail "convert through a symbolic link changed its input"
+# A link to another file: the link becomes the new file, its target stays.
+plant "$T/other.pc2"
+ln -sf other.pc2 "$T/tolink.pc2"
+run 0 "$MW" convert "$T/a.pc2" -o "$T/tolink.pc2"
+intact "$T/other.pc2"
+[ ! -L "$T/tolink.pc2" ] && [ "$(pc2_frames "$T/tolink.pc2")" = 20 ] ||
+    fail "convert to a symbolic link did not replace the link"
 ln -f "$T/a.pc2" "$T/hard.pc2"
 run 2 "$MW" convert "$T/hard.pc2" -o "$T/a.pc2"
 cmp -s "$T/a.pc2" "$T/keep.pc2" || fail "convert through a hard link changed its input"
