@@ -21,6 +21,7 @@ lib_sources = files(
   'src/entropy/keyframe.c',    # the positions a segment starts from
   'src/entropy/coefcode.c',    # coding of coefficient nodes (both profiles)
   'src/encode/encoder.c',      # the encoder's API, frame buffer, header and END
+  'src/encode/settings.c',     # bounds of mw_encoder_settings
   'src/encode/plan.c',         # segment cuts and levels, measured on miniatures
   'src/encode/segment.c',      # one segment at given levels and error
   'src/encode/ratecontrol.c',  # the step that meets the error or bit rate

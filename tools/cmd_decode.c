@@ -1,5 +1,5 @@
 /* meshwave decode and meshwave convert: frames from a source to a sink. */
-#define _XOPEN_SOURCE 700 /* realpath */
+#define _POSIX_C_SOURCE 200809L
 
 #include <stdlib.h>
 #include <string.h>
@@ -27,7 +27,9 @@ static const char decode_help[] =
     "  -h, --help            show this help\n"
     "\n"
     "With wait, a corrupt record, a packet the decoder rejects or a stream that ends early\n"
-    "is an error (exit 1).\n";
+    "is an error (exit 1). Outputs (with NAME.obj, and every file of a sequence) replace\n"
+    "the old files only when the whole decode succeeded: after a failure those stay as\n"
+    "they were.\n";
 
 static const char convert_help[] =
     "usage: meshwave convert INPUT -o OUTPUT [--topology MESH.obj]\n"
@@ -36,7 +38,8 @@ static const char convert_help[] =
     "from 0) and a single .obj (frame 0 only); a .mwv INPUT is decoded ('-' reads one from\n"
     "stdin). A .pc2 or .mdd OUTPUT gets NAME.obj with the topology beside it when the input\n"
     "has triangles. '-o -' writes a PC2 to stdout (--format mdd for MDD).\n"
-    "To write a .mwv, use 'meshwave encode'.\n"
+    "To write a .mwv, use 'meshwave encode'. Outputs replace the old files only when the\n"
+    "whole conversion succeeded; an OUTPUT that is the INPUT under any name is refused.\n"
     "\n"
     "  -o, --output FILE     where the frames go\n"
     "  --topology MESH.obj   the triangles (default: NAME.obj beside a NAME.pc2/NAME.mdd input)\n"
@@ -85,16 +88,14 @@ static int transcode(const char *cmd, const char *input, const char *output,
     }
     sink_opened = 1;
     /* convert a.pc2 -o a.mdd: a.obj beside the output is the input's own
-     * topology file; leave it as it is. */
+     * topology file (or, for convert a.obj -o a.pc2, the input itself);
+     * leave it as it is. */
     const char *topo_in = so->topology ? so->topology : src.topo_path;
-    if (topo_in && (out_kind == MW_FILE_PC2 || out_kind == MW_FILE_MDD) &&
-        strcmp(output, "-") != 0) {
+    if ((out_kind == MW_FILE_PC2 || out_kind == MW_FILE_MDD) && strcmp(output, "-") != 0) {
         char *beside = cli_replace_ext(output, ".obj");
-        char *a = beside ? realpath(beside, NULL) : NULL, *b = realpath(topo_in, NULL);
-        if (a && b && strcmp(a, b) == 0)
+        if (beside && ((topo_in && cli_same_file(beside, topo_in)) ||
+                       (strcmp(input, "-") != 0 && cli_same_file(beside, input))))
             dst.keep_topology = 1;
-        free(a);
-        free(b);
         free(beside);
     }
 
@@ -221,8 +222,8 @@ static int run(int argc, char **argv, int is_decode)
     mw_file_kind out_kind = MW_FILE_UNKNOWN;
     if (output_kind(cmd, output, format, &out_kind) != CLI_OK)
         return CLI_USAGE;
-    if (strcmp(input, "-") != 0 && strcmp(input, output) == 0)
-        return cli_usage_error(cmd, "INPUT and OUTPUT are the same file");
+    if (cli_check_not_input(cmd, input, in_kind, output, out_kind) != CLI_OK)
+        return CLI_USAGE;
     so.topology = topology;
     so.auto_topology = !is_decode;
     return transcode(cmd, input, output, out_kind, &so, verbose);

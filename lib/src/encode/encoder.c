@@ -73,25 +73,6 @@ void mw_encoder_paper_settings(mw_encoder_settings *s)
     s->levels = MW_MAX_LEVELS;
 }
 
-static int valid_settings(const mw_encoder_settings *s)
-{
-    if ((unsigned)s->profile > MW_PROFILE_PAPER || (unsigned)s->prefilter > MW_PREFILTER_ACCELERATION ||
-        (unsigned)s->order > MW_ORDER_PROGRESSIVE)
-        return 0;
-    if (s->segment_frames > MW_MAX_SEGMENT_FRAMES || s->total_frames > MW_MAX_TOTAL_FRAMES)
-        return 0;
-    if (!s->fps_num || !s->fps_den)
-        return 0;
-    if (!(s->rmse >= 0 && s->rmse < 1) || !(s->bpfv >= 0 && s->bpfv < 1e6) || !isfinite(s->tolerance) ||
-        !(s->keep >= 0 && s->keep <= 1) || !(s->step >= 0 && isfinite(s->step)))
-        return 0;
-    if (s->profile == MW_PROFILE_DEFAULT && s->rmse == 0 && s->bpfv == 0)
-        return 0;
-    if (s->effort > MW_EFFORT_MAX || s->levels > MW_MAX_LEVELS || s->uniform_steps > 1)
-        return 0;
-    return 1;
-}
-
 void mw_encoder_close(mw_encoder **penc)
 {
     if (!penc || !*penc)
@@ -114,7 +95,7 @@ int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s, uint32_t num
                     const uint32_t *triangles, uint32_t num_triangles)
 {
     *out = NULL;
-    if (!s || !valid_settings(s) || num_vertices == 0 || num_vertices > (1u << 30) ||
+    if (mw_encoder_settings_check(s, NULL) < 0 || num_vertices == 0 || num_vertices > (1u << 30) ||
         (num_triangles && !triangles))
         return MW_EINVAL;
     mw_encoder *e = calloc(1, sizeof(*e));
