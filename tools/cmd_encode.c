@@ -117,6 +117,25 @@ static int write_packet(writer *w, const mw_packet *pkt)
 }
 
 /* Writes every packet the encoder has ready. */
+/* Says why the encoder refused a frame, naming the first coordinate
+ * beyond what it codes when that is the reason. */
+static void report_frame_error(const source *src, uint64_t frame, const float *xyz, int err)
+{
+    static const char axis[] = "xyz";
+    for (size_t i = 0; err == MW_ERANGE && i < (size_t)src->num_vertices * 3; i++)
+        if (fabsf(xyz[i]) > (float)MW_POSITION_MAX) {
+            cli_error("%s: frame %llu, vertex %zu: %c = %g is beyond the +-%g that meshwave "
+                      "codes", src->name, (unsigned long long)frame, i / 3, axis[i % 3],
+                      (double)xyz[i], MW_POSITION_MAX);
+            return;
+        }
+    if (err == MW_ERANGE)
+        cli_error("%s: frame %llu: the animation is under %g across: scale it up to encode "
+                  "it", src->name, (unsigned long long)frame, MW_EXTENT_MIN);
+    else
+        cli_error("%s: frame %llu: %s", src->name, (unsigned long long)frame, mw_strerror(err));
+}
+
 static int drain(mw_encoder *enc, writer *w, int final)
 {
     for (;;) {
@@ -360,8 +379,7 @@ int cmd_encode(int argc, char **argv)
         e = mw_encoder_send_frame(enc, xyz);
         if (e != MW_OK) {
             cli_progress_done(&progress);
-            cli_error("%s: frame %llu: %s", src.name, (unsigned long long)frames,
-                      mw_strerror(e));
+            report_frame_error(&src, frames, xyz, e);
             goto done;
         }
         frames++;
@@ -379,6 +397,8 @@ int cmd_encode(int argc, char **argv)
         if (frames < 2)
             cli_error("%s: %llu frame%s: the encoder needs at least 2", src.name,
                       (unsigned long long)frames, frames == 1 ? "" : "s");
+        else if (e == MW_ERANGE)
+            report_frame_error(&src, frames - 1, xyz, e);
         else
             cli_error("%s: cannot finish the stream: %s", src.name, mw_strerror(e));
         goto done;

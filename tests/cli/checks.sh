@@ -38,7 +38,11 @@ pc2('still_a.pc2', [[(1, 1, 1)] * 4] * 3)
 pc2('still_b.pc2', [[(1, 1, 1)] * 3 + [(1, 1, 2)]] + [[(1, 1, 1)] * 4] * 2)
 mdd('tiny.mdd', [k * 1e-30 for k in range(6)], moving)
 mdd('thirty.mdd', [k / 30 for k in range(6)], moving)
+# Beyond what the encoder codes: huge finite values, and a box under 1e-12.
+pc2('huge.pc2', [[(x * 1.7e38 * (-1) ** (k + i), y, z) for i, (x, y, z) in enumerate(q)] for k, q in enumerate(moving)])
+pc2('tiny.pc2', [[(x * 1e-40, y * 1e-40, z * 1e-40) for x, y, z in q] for q in moving])
 PY
+cp "$T/quad.obj" "$T/huge.obj"
 cp "$T/quad.obj" "$T/tiny.obj"
 cp "$T/quad.obj" "$T/thirty.obj"
 
@@ -55,6 +59,15 @@ for pair in "nan.pc2 quad.pc2" "quad.pc2 nan.pc2" "nan.pc2 nan.pc2" "inf.pc2 qua
     run 1 "$MW" compare "$T/$1" "$T/$2" --json
     [ ! -s "$T/out" ] || fail "compare $1 $2 --json printed metrics: $(cat "$T/out")"
 done
+
+# ---- positions the encoder cannot code: an error, and the old output stays ----
+echo OLD > "$T/keep.mwv"
+run 1 "$MW" encode "$T/huge.pc2" -o "$T/keep.mwv"
+err_has "frame 0, vertex 1: x = -1.7e+38 is beyond the +-1e+30 that meshwave codes"
+err_one_line
+run 1 "$MW" encode "$T/tiny.pc2" --topology "$T/quad.obj" -o "$T/keep.mwv"
+err_has "is under 1e-12 across"
+[ "$(cat "$T/keep.mwv")" = OLD ] || fail "a refused encode touched the old output"
 
 # ---- undefined metrics ----
 run 1 "$MW" compare "$T/one_a.pc2" "$T/one_b.pc2"
