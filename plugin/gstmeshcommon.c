@@ -17,6 +17,8 @@
 
 #include <string.h>
 
+#include "meshwave/meshwave.h"
+
 #include "gstmeshcommon.h"
 
 GstEvent *
@@ -165,4 +167,17 @@ gst_meshwave_src_wants_mwv (GstPad * srcpad)
   if (peer)
     gst_caps_unref (peer);
   return mwv;
+}
+
+guint32
+gst_meshwave_header_ident (GstBuffer * header)
+{
+  GstMapInfo map;
+  guint32 crc;
+
+  if (!gst_buffer_map (header, &map, GST_MAP_READ))
+    return 0;
+  crc = mw_crc32 (map.data, map.size);
+  gst_buffer_unmap (header, &map);
+  return crc & 0xffffff;
 }

@@ -65,6 +65,10 @@ GstCaps *gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles,
  * "packet" when it asks for that or does not say. */
 gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
 
+/* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
+ * bits of its CRC-32. */
+guint32 gst_meshwave_header_ident (GstBuffer * header);
+
 G_END_DECLS
 
 #endif

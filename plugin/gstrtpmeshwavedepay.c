@@ -17,11 +17,15 @@
  * rate) come from that header. Every RTP packet names its header by a
  * 24-bit identifier. When packets arrive for a header the depayloader does
  * not hold (a receiver that joined late, a header that was lost, a new
- * stream), they wait for it (up to 1024 packets or 1 MiB, the oldest go
- * first) and, with #GstRtpMeshwaveDepay:request-header, an upstream
+ * stream), they wait for it (up to 1024 packets, the oldest go first) and, with #GstRtpMeshwaveDepay:request-header, an upstream
  * force-key-unit event asks for the header, at most once every
  * #GstRtpMeshwaveDepay:request-interval. When it comes, it goes out first,
- * then the packets that waited for it. rtpmeshwavepay answers it by
+ * then the packets that waited for it.
+ *
+ * What a sender can make the element hold, the packet being rebuilt and
+ * the packets waiting for their header together, is bounded by
+ * #GstRtpMeshwaveDepay:max-reassembly-bytes (4 MiB by default); memory is
+ * given back as soon as a packet is complete or dropped. rtpmeshwavepay answers it by
  * sending the header again; through rtpbin, with `rtcp-fb-nack-pli` in the
  * caps, the request crosses the network as an RTCP PLI.
  *
@@ -40,7 +44,6 @@
 #include <string.h>
 
 #include <gst/gst.h>
-#include <gst/base/gstadapter.h>
 #include <gst/rtp/gstrtpbasedepayload.h>
 #include <gst/rtp/gstrtpbuffer.h>
 #include <gst/video/video-event.h>
@@ -49,28 +52,28 @@
 
 #include "gstmeshcommon.h"
 #include "gstmeshelements.h"
+#include "gstrtpmeshwavepayload.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_rtp_meshwave_depay_debug);
 #define GST_CAT_DEFAULT gst_rtp_meshwave_depay_debug
 
-#define PHDR_SIZE 8
-#define FRAG_NONE 0
-#define FRAG_START 1
-#define FRAG_CONT 2
-#define FRAG_END 3
-
-/* Packets that arrive before their header wait for it, within bounds. */
+/* Packets that arrive before their header wait for it, at most this many;
+ * their bytes count in max-reassembly-bytes. */
 #define HOLD_MAX_PACKETS 1024
-#define HOLD_MAX_BYTES (1 << 20)
 
 #define DEFAULT_REQUEST_HEADER TRUE
 #define DEFAULT_REQUEST_INTERVAL (500 * GST_MSECOND)
+/* What one sender can make us hold: a header of a mesh of about a million
+ * triangles fits, and a hostile sender pins no more than this. */
+#define DEFAULT_MAX_REASSEMBLY_BYTES (4u << 20)
+#define MIN_MAX_REASSEMBLY_BYTES (64u << 10)
 
 enum
 {
   PROP_0,
   PROP_REQUEST_HEADER,
   PROP_REQUEST_INTERVAL,
+  PROP_MAX_REASSEMBLY_BYTES,
   PROP_STATS
 };
 
@@ -85,6 +88,7 @@ struct _GstRtpMeshwaveDepay
   /* properties, with the object lock */
   gboolean request_header;
   GstClockTime request_interval;
+  guint max_reassembly_bytes;
 
   /* with the stream lock */
   GstBuffer *header;            /* the header held */
@@ -96,18 +100,11 @@ struct _GstRtpMeshwaveDepay
   gint64 last_request;          /* monotonic µs; 0 = never */
   GQueue held;                  /* Held: packets waiting for their header */
   gsize held_bytes;
-
-  GstAdapter *adapter;          /* fragments of the packet being rebuilt */
-  gboolean in_packet;
-  gboolean skipping;            /* dropping the rest of a broken packet */
-  gboolean lost;                /* data lost since the last whole packet */
-  guint32 frag_ident;
-  guint frag_type;
-  guint64 frag_next;            /* offset the next fragment must have */
+  GstRtpMeshwaveReasm reasm;    /* the packet being rebuilt */
 
   /* statistics, with the object lock */
   guint64 rtp_packets, packets_out, headers_out, incomplete, no_header,
-      bad, requests;
+      bad, requests, over_limit, held_now;
 };
 
 typedef struct
@@ -137,42 +134,20 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_ALWAYS,
     GST_STATIC_CAPS (GST_MESHWAVE_CAPS ", stream-format = (string) packet"));
 
-/* CRC-32 as the .mwv records use it (zlib's), a nibble at a time. */
-static guint32
-crc32_update (guint32 crc, const guint8 * p, gsize n)
-{
-  static const guint32 tab[16] = {
-    0x00000000, 0x1db71064, 0x3b6e20c8, 0x26d930ac,
-    0x76dc4190, 0x6b6b51f4, 0x4db26158, 0x5005713c,
-    0xedb88320, 0xf00f9344, 0xd6d6a3e8, 0xcb61b38c,
-    0x9b64c2b0, 0x86d3d2d4, 0xa00ae278, 0xbdbdf21c
-  };
-
-  crc = ~crc;
-  while (n--) {
-    crc ^= *p++;
-    crc = (crc >> 4) ^ tab[crc & 15];
-    crc = (crc >> 4) ^ tab[crc & 15];
-  }
-  return ~crc;
-}
-
+/* Counts a reassembly's drops. */
 static void
-reset_fragments (GstRtpMeshwaveDepay * self, gboolean lost)
+count_reasm (GstRtpMeshwaveDepay * self, const GstRtpMeshwaveReasmResult * res)
 {
-  if (self->in_packet && lost) {
-    GST_DEBUG_OBJECT (self, "a fragment is missing: packet of type %u "
-        "dropped", self->frag_type);
-    GST_OBJECT_LOCK (self);
-    self->incomplete++;
-    GST_OBJECT_UNLOCK (self);
-  }
-  /* A broken packet's remaining fragments are skipped without counting. */
-  self->skipping = self->in_packet && lost;
-  if (self->in_packet && lost)
-    self->lost = TRUE;
-  gst_adapter_clear (self->adapter);
-  self->in_packet = FALSE;
+  if (res->incomplete)
+    GST_DEBUG_OBJECT (self, "a fragment is missing: packet dropped");
+  if (res->over_limit)
+    GST_WARNING_OBJECT (self, "a packet over max-reassembly-bytes dropped");
+  GST_OBJECT_LOCK (self);
+  self->incomplete += res->incomplete;
+  self->over_limit += res->over_limit;
+  if (res->bad)
+    self->bad++;
+  GST_OBJECT_UNLOCK (self);
 }
 
 /* Asks upstream (and through rtpbin the sender) for the header. */
@@ -217,11 +192,10 @@ take_header (GstRtpMeshwaveDepay * self, GstBuffer * header, guint32 ident)
   mw_stream_info info;
   mw_packet_info pinfo;
   GstMapInfo map;
-  guint32 crc;
+  guint32 crc = gst_meshwave_header_ident (header);
   int err;
 
   gst_buffer_map (header, &map, GST_MAP_READ);
-  crc = crc32_update (0, map.data, map.size) & 0xffffff;
   err = mw_packet_probe (map.data, map.size, &pinfo);
   if (err == MW_OK && pinfo.type != MW_PACKET_HEADER)
     err = MW_ECORRUPT;
@@ -335,17 +309,9 @@ gst_rtp_meshwave_depay_set_caps (GstRTPBaseDepayload * base, GstCaps * caps)
     }
     header = gst_buffer_new_wrapped (bytes, len);
     /* Out of band the header names itself. */
-    {
-      GstMapInfo map;
-      guint32 ident;
-
-      gst_buffer_map (header, &map, GST_MAP_READ);
-      ident = crc32_update (0, map.data, map.size) & 0xffffff;
-      gst_buffer_unmap (header, &map);
-      if (take_header (self, header, ident)) {
-        GST_INFO_OBJECT (self, "stream header from the caps");
-        self->header_pending = TRUE;
-      }
+    if (take_header (self, header, gst_meshwave_header_ident (header))) {
+      GST_INFO_OBJECT (self, "stream header from the caps");
+      self->header_pending = TRUE;
     }
     gst_buffer_unref (header);
   }
@@ -388,8 +354,7 @@ hold_packet (GstRtpMeshwaveDepay * self, GstBuffer * packet, guint32 ident,
   h->discont = discont;
   g_queue_push_tail (&self->held, h);
   self->held_bytes += gst_buffer_get_size (packet);
-  while (self->held.length > HOLD_MAX_PACKETS
-      || self->held_bytes > HOLD_MAX_BYTES) {
+  while (self->held.length > HOLD_MAX_PACKETS) {
     h = g_queue_pop_head (&self->held);
     self->held_bytes -= gst_buffer_get_size (h->packet);
     GST_OBJECT_LOCK (self);
@@ -397,6 +362,31 @@ hold_packet (GstRtpMeshwaveDepay * self, GstBuffer * packet, guint32 ident,
     GST_OBJECT_UNLOCK (self);
     held_free (h);
   }
+}
+
+/* Keeps the held packets and the packet being rebuilt within
+ * max-reassembly-bytes, the oldest held packets going first (the
+ * reassembler bounds its own packet), and publishes what is held. */
+static void
+enforce_bound (GstRtpMeshwaveDepay * self)
+{
+  gsize max, reasm = gst_rtp_meshwave_reasm_held (&self->reasm);
+  Held *h;
+
+  GST_OBJECT_LOCK (self);
+  max = self->max_reassembly_bytes;
+  GST_OBJECT_UNLOCK (self);
+  while (self->held_bytes + reasm > max
+      && (h = g_queue_pop_head (&self->held))) {
+    self->held_bytes -= gst_buffer_get_size (h->packet);
+    GST_OBJECT_LOCK (self);
+    self->over_limit++;
+    GST_OBJECT_UNLOCK (self);
+    held_free (h);
+  }
+  GST_OBJECT_LOCK (self);
+  self->held_now = self->held_bytes + reasm;
+  GST_OBJECT_UNLOCK (self);
 }
 
 static void
@@ -464,90 +454,31 @@ gst_rtp_meshwave_depay_process (GstRTPBaseDepayload * base, GstRTPBuffer * rtp)
 {
   GstRtpMeshwaveDepay *self = GST_RTP_MESHWAVE_DEPAY (base);
   GstClockTime pts = GST_BUFFER_PTS (rtp->buffer);
-  gboolean discont = GST_BUFFER_IS_DISCONT (rtp->buffer);
-  guint len = gst_rtp_buffer_get_payload_len (rtp);
-  const guint8 *h;
-  guint32 ident, offset;
-  guint frag, type;
-  GstBuffer *body;
+  GstRtpMeshwaveReasmResult res;
+  guint max;
 
   GST_OBJECT_LOCK (self);
   self->rtp_packets++;
+  max = self->max_reassembly_bytes;
   GST_OBJECT_UNLOCK (self);
 
-  if (discont) {
-    reset_fragments (self, TRUE);
-    self->lost = TRUE;
+  gst_rtp_meshwave_reasm_set_max_bytes (&self->reasm, max);
+  gst_rtp_meshwave_reasm_push (&self->reasm,
+      gst_rtp_buffer_get_payload (rtp), gst_rtp_buffer_get_payload_len (rtp),
+      GST_BUFFER_IS_DISCONT (rtp->buffer), &res);
+  count_reasm (self, &res);
+  if (res.bad)
+    GST_WARNING_OBJECT (self, "malformed RTP payload of %u bytes dropped",
+        gst_rtp_buffer_get_payload_len (rtp));
+  if (res.header_gap && (self->header == NULL || res.ident != self->ident))
+    request_header (self, "a fragment of a header we lack was lost");
+  if (res.packet) {
+    GST_LOG_OBJECT (self, "header %06x, packet of type %u, %" G_GSIZE_FORMAT
+        " bytes", res.ident, res.type, res.size);
+    handle_packet (self, gst_buffer_new_wrapped (res.packet, res.size),
+        res.ident, res.type, pts, res.lost);
   }
-
-  if (len < PHDR_SIZE + 1) {
-    GST_WARNING_OBJECT (self, "RTP payload of %u bytes is too short", len);
-    goto bad;
-  }
-  h = gst_rtp_buffer_get_payload (rtp);
-  ident = ((guint32) h[0] << 16) | ((guint32) h[1] << 8) | h[2];
-  frag = h[3] >> 6;
-  type = (h[3] >> 4) & 3;
-  offset = GST_READ_UINT32_BE (h + 4);
-  len -= PHDR_SIZE;
-
-  GST_LOG_OBJECT (self, "header %06x, fragment %u, type %u, offset %u, %u "
-      "bytes", ident, frag, type, offset, len);
-
-  if (frag == FRAG_NONE || frag == FRAG_START) {
-    reset_fragments (self, TRUE);
-    self->skipping = FALSE;
-    if (offset != 0)
-      goto bad;
-    body = gst_rtp_buffer_get_payload_subbuffer (rtp, PHDR_SIZE, -1);
-    if (frag == FRAG_NONE) {
-      handle_packet (self, body, ident, type, pts, self->lost);
-      self->lost = FALSE;
-    } else {
-      self->in_packet = TRUE;
-      self->frag_ident = ident;
-      self->frag_type = type;
-      self->frag_next = len;
-      gst_adapter_push (self->adapter, body);
-    }
-    return NULL;
-  }
-
-  if (!self->in_packet || ident != self->frag_ident
-      || type != self->frag_type || offset != self->frag_next
-      || self->frag_next + len > MW_RECORD_MAX_PAYLOAD) {
-    /* The start or a piece of this packet is missing: skip the rest of it,
-     * counted once. */
-    if (self->in_packet)
-      reset_fragments (self, TRUE);
-    else if (!self->skipping) {
-      GST_OBJECT_LOCK (self);
-      self->incomplete++;
-      GST_OBJECT_UNLOCK (self);
-    }
-    self->skipping = TRUE;
-    if (type == MW_PACKET_HEADER && (self->header == NULL
-            || ident != self->ident))
-      request_header (self, "a fragment of a header we lack was lost");
-    return NULL;
-  }
-  body = gst_rtp_buffer_get_payload_subbuffer (rtp, PHDR_SIZE, -1);
-  gst_adapter_push (self->adapter, body);
-  self->frag_next += len;
-  if (frag == FRAG_END) {
-    GstBuffer *packet = gst_adapter_take_buffer (self->adapter,
-        gst_adapter_available (self->adapter));
-
-    self->in_packet = FALSE;
-    handle_packet (self, packet, ident, type, pts, self->lost);
-    self->lost = FALSE;
-  }
-  return NULL;
-
-bad:
-  GST_OBJECT_LOCK (self);
-  self->bad++;
-  GST_OBJECT_UNLOCK (self);
+  enforce_bound (self);
   return NULL;
 }
 
@@ -557,8 +488,10 @@ gst_rtp_meshwave_depay_packet_lost (GstRTPBaseDepayload * base,
 {
   GstRtpMeshwaveDepay *self = GST_RTP_MESHWAVE_DEPAY (base);
 
-  reset_fragments (self, TRUE);
-  self->lost = TRUE;
+  GstRtpMeshwaveReasmResult res = { 0 };
+
+  gst_rtp_meshwave_reasm_lost (&self->reasm, &res);
+  count_reasm (self, &res);
   /* A GAP before the caps would be out of order; before a header there is
    * nothing downstream to tell. */
   if (!self->have_caps)
@@ -575,9 +508,9 @@ gst_rtp_meshwave_depay_handle_event (GstRTPBaseDepayload * base,
 
   switch (GST_EVENT_TYPE (event)) {
     case GST_EVENT_FLUSH_STOP:
-      reset_fragments (self, FALSE);
+      gst_rtp_meshwave_reasm_clear (&self->reasm);
       drop_held (self);
-      self->lost = FALSE;
+      enforce_bound (self);
       /* The decoder keeps the header over a flush, but a header from the
        * caps that never went out still has to. */
       break;
@@ -597,10 +530,9 @@ gst_rtp_meshwave_depay_handle_event (GstRTPBaseDepayload * base,
 static void
 clear_state (GstRtpMeshwaveDepay * self)
 {
-  reset_fragments (self, FALSE);
+  gst_rtp_meshwave_reasm_clear (&self->reasm);
   g_queue_clear_full (&self->held, (GDestroyNotify) held_free);
   self->held_bytes = 0;
-  self->lost = FALSE;
   gst_buffer_replace (&self->header, NULL);
   self->ident = 0;
   self->header_pending = FALSE;
@@ -609,6 +541,7 @@ clear_state (GstRtpMeshwaveDepay * self)
   self->fps_n = 0;
   self->fps_d = 1;
   self->last_request = 0;
+  enforce_bound (self);
 }
 
 static GstStateChangeReturn
@@ -623,6 +556,7 @@ gst_rtp_meshwave_depay_change_state (GstElement * element,
     GST_OBJECT_LOCK (self);
     self->rtp_packets = self->packets_out = self->headers_out = 0;
     self->incomplete = self->no_header = self->bad = self->requests = 0;
+    self->over_limit = self->held_now = 0;
     GST_OBJECT_UNLOCK (self);
   }
   ret = GST_ELEMENT_CLASS (gst_rtp_meshwave_depay_parent_class)->change_state
@@ -645,7 +579,9 @@ gst_rtp_meshwave_depay_stats (GstRtpMeshwaveDepay * self)
       "incomplete", G_TYPE_UINT64, self->incomplete,
       "no-header", G_TYPE_UINT64, self->no_header,
       "bad", G_TYPE_UINT64, self->bad,
-      "header-requests", G_TYPE_UINT64, self->requests, NULL);
+      "header-requests", G_TYPE_UINT64, self->requests,
+      "over-limit", G_TYPE_UINT64, self->over_limit,
+      "held-bytes", G_TYPE_UINT64, self->held_now, NULL);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
@@ -663,6 +599,9 @@ gst_rtp_meshwave_depay_set_property (GObject * object, guint prop_id,
       break;
     case PROP_REQUEST_INTERVAL:
       self->request_interval = g_value_get_uint64 (value);
+      break;
+    case PROP_MAX_REASSEMBLY_BYTES:
+      self->max_reassembly_bytes = g_value_get_uint (value);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -688,6 +627,11 @@ gst_rtp_meshwave_depay_get_property (GObject * object, guint prop_id,
       g_value_set_uint64 (value, self->request_interval);
       GST_OBJECT_UNLOCK (self);
       break;
+    case PROP_MAX_REASSEMBLY_BYTES:
+      GST_OBJECT_LOCK (self);
+      g_value_set_uint (value, self->max_reassembly_bytes);
+      GST_OBJECT_UNLOCK (self);
+      break;
     case PROP_STATS:
       g_value_take_boxed (value, gst_rtp_meshwave_depay_stats (self));
       break;
@@ -704,7 +648,7 @@ gst_rtp_meshwave_depay_finalize (GObject * object)
 
   gst_buffer_replace (&self->header, NULL);
   g_queue_clear_full (&self->held, (GDestroyNotify) held_free);
-  g_object_unref (self->adapter);
+  gst_rtp_meshwave_reasm_clear (&self->reasm);
   G_OBJECT_CLASS (gst_rtp_meshwave_depay_parent_class)->finalize (object);
 }
 
@@ -757,12 +701,30 @@ gst_rtp_meshwave_depay_class_init (GstRtpMeshwaveDepayClass * klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
   /**
+   * GstRtpMeshwaveDepay:max-reassembly-bytes:
+   *
+   * The most memory, in bytes, that the packet being rebuilt from fragments
+   * and the packets waiting for their header may hold together. Over it,
+   * the oldest waiting packets are dropped first, then the packet being
+   * rebuilt (and the rest of its fragments); both count in over-limit. A
+   * stream header larger than this cannot be received.
+   */
+  g_object_class_install_property (gobject_class, PROP_MAX_REASSEMBLY_BYTES,
+      g_param_spec_uint ("max-reassembly-bytes", "Max reassembly bytes",
+          "Most bytes held for fragments being rebuilt and packets waiting "
+          "for their header; over it the oldest are dropped",
+          MIN_MAX_REASSEMBLY_BYTES, G_MAXUINT, DEFAULT_MAX_REASSEMBLY_BYTES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+  /**
    * GstRtpMeshwaveDepay:meshwave-stats:
    *
    * Counters: rtp-packets, packets-out, headers-out, incomplete (meshwave
    * packets dropped for a missing fragment), no-header (packets dropped
-   * because their header never came), bad (malformed payloads) and
-   * header-requests. (GstRTPBaseDepayload has its own "stats".)
+   * because their header never came), bad (malformed payloads),
+   * header-requests and over-limit (packets dropped to stay within
+   * #GstRtpMeshwaveDepay:max-reassembly-bytes); and held-bytes, the bytes
+   * held now. (GstRTPBaseDepayload has its own "stats".)
    */
   g_object_class_install_property (gobject_class, PROP_STATS,
       g_param_spec_boxed ("meshwave-stats", "meshwave statistics",
@@ -779,8 +741,9 @@ gst_rtp_meshwave_depay_class_init (GstRtpMeshwaveDepayClass * klass)
 static void
 gst_rtp_meshwave_depay_init (GstRtpMeshwaveDepay * self)
 {
-  self->adapter = gst_adapter_new ();
   g_queue_init (&self->held);
+  gst_rtp_meshwave_reasm_init (&self->reasm, DEFAULT_MAX_REASSEMBLY_BYTES);
+  self->max_reassembly_bytes = DEFAULT_MAX_REASSEMBLY_BYTES;
   self->request_header = DEFAULT_REQUEST_HEADER;
   self->request_interval = DEFAULT_REQUEST_INTERVAL;
   self->fps_d = 1;

@@ -54,16 +54,10 @@
 
 #include "gstmeshcommon.h"
 #include "gstmeshelements.h"
+#include "gstrtpmeshwavepayload.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_rtp_meshwave_pay_debug);
 #define GST_CAT_DEFAULT gst_rtp_meshwave_pay_debug
-
-/* The payload header (doc/rtp.md §3). */
-#define PHDR_SIZE 8
-#define FRAG_NONE 0
-#define FRAG_START 1
-#define FRAG_CONT 2
-#define FRAG_END 3
 
 #define DEFAULT_CONFIG_INTERVAL 1
 #define DEFAULT_CONFIG_IN_CAPS FALSE
@@ -120,39 +114,6 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
         "payload = (int) " GST_RTP_PAYLOAD_DYNAMIC_STRING ", "
         "clock-rate = (int) 90000, "
         "encoding-name = (string) X-MESHWAVE"));
-
-/* CRC-32 as the .mwv records use it (zlib's), a nibble at a time. */
-static guint32
-crc32_update (guint32 crc, const guint8 * p, gsize n)
-{
-  static const guint32 tab[16] = {
-    0x00000000, 0x1db71064, 0x3b6e20c8, 0x26d930ac,
-    0x76dc4190, 0x6b6b51f4, 0x4db26158, 0x5005713c,
-    0xedb88320, 0xf00f9344, 0xd6d6a3e8, 0xcb61b38c,
-    0x9b64c2b0, 0x86d3d2d4, 0xa00ae278, 0xbdbdf21c
-  };
-
-  crc = ~crc;
-  while (n--) {
-    crc ^= *p++;
-    crc = (crc >> 4) ^ tab[crc & 15];
-    crc = (crc >> 4) ^ tab[crc & 15];
-  }
-  return ~crc;
-}
-
-/* The header identifier: the low 24 bits of the header's CRC-32. */
-static guint32
-header_ident (GstBuffer * header)
-{
-  GstMapInfo map;
-  guint32 crc;
-
-  gst_buffer_map (header, &map, GST_MAP_READ);
-  crc = crc32_update (0, map.data, map.size);
-  gst_buffer_unmap (header, &map);
-  return crc & 0xffffff;
-}
 
 static gboolean
 gst_rtp_meshwave_pay_update_caps (GstRtpMeshwavePay * self)
@@ -211,40 +172,35 @@ gst_rtp_meshwave_pay_send (GstRtpMeshwavePay * self, GstBuffer * packet,
   GstBufferList *list;
   guint n = 0;
 
-  if (max_payload <= PHDR_SIZE) {
+  if (max_payload <= GST_RTP_MESHWAVE_PHDR_SIZE) {
     GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("The MTU is too small"),
         ("mtu %u leaves no room for the payload",
             GST_RTP_BASE_PAYLOAD_MTU (base)));
     return GST_FLOW_ERROR;
   }
-  max_payload -= PHDR_SIZE;
+  max_payload -= GST_RTP_MESHWAVE_PHDR_SIZE;
 
   list = gst_buffer_list_new_sized (size / max_payload + 1);
   while (off < size) {
     gsize len = MIN (size - off, max_payload);
     gboolean first = off == 0, last = off + len == size;
     GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+    GstRtpMeshwavePhdr ph = { ident, GST_RTP_MESHWAVE_FRAG_CONT, type,
+      (guint32) off
+    };
     GstBuffer *out;
-    guint8 *h;
-    guint frag;
 
     if (first && last)
-      frag = FRAG_NONE;
+      ph.frag = GST_RTP_MESHWAVE_FRAG_NONE;
     else if (first)
-      frag = FRAG_START;
+      ph.frag = GST_RTP_MESHWAVE_FRAG_START;
     else if (last)
-      frag = FRAG_END;
-    else
-      frag = FRAG_CONT;
+      ph.frag = GST_RTP_MESHWAVE_FRAG_END;
 
-    out = gst_rtp_base_payload_allocate_output_buffer (base, PHDR_SIZE, 0, 0);
+    out = gst_rtp_base_payload_allocate_output_buffer (base,
+        GST_RTP_MESHWAVE_PHDR_SIZE, 0, 0);
     gst_rtp_buffer_map (out, GST_MAP_WRITE, &rtp);
-    h = gst_rtp_buffer_get_payload (&rtp);
-    h[0] = (ident >> 16) & 0xff;
-    h[1] = (ident >> 8) & 0xff;
-    h[2] = ident & 0xff;
-    h[3] = (guint8) ((frag << 6) | ((guint) type << 4));
-    GST_WRITE_UINT32_BE (h + 4, (guint32) off);
+    gst_rtp_meshwave_phdr_write (gst_rtp_buffer_get_payload (&rtp), &ph);
     gst_rtp_buffer_set_marker (&rtp, last);
     gst_rtp_buffer_unmap (&rtp);
 
@@ -353,7 +309,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
       /* Keep a copy: the input buffer may be reused upstream. */
       gst_buffer_replace (&self->header, NULL);
       self->header = gst_buffer_copy_deep (buffer);
-      self->ident = header_ident (self->header);
+      self->ident = gst_meshwave_header_ident (self->header);
       GST_INFO_OBJECT (self, "new stream header: %" G_GSIZE_FORMAT " bytes, "
           "ident %06x", gst_buffer_get_size (self->header), self->ident);
       if (!gst_rtp_meshwave_pay_update_caps (self)) {

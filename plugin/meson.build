@@ -26,7 +26,8 @@ if have_plugin
     # come from gstreamer-video.
     have_rtp_elements = gstrtp_dep.found() and gstvideo_dep.found()
     if have_rtp_elements
-      plugin_sources += files('gstrtpmeshwavepay.c', 'gstrtpmeshwavedepay.c')
+      plugin_sources += files('gstrtpmeshwavepay.c', 'gstrtpmeshwavedepay.c',
+                              'gstrtpmeshwavepayload.c')
       plugin_c_args += ['-DHAVE_MESHWAVE_RTP']
       plugin_deps += [gstrtp_dep, gstvideo_dep]
     endif

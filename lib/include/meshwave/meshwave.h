@@ -150,6 +150,11 @@ typedef struct mw_packet {
 /* Largest payload a record may hold; a longer length is corruption. */
 #define MW_RECORD_MAX_PAYLOAD (1u << 28)
 
+/* CRC-32 of n bytes at p, the ISO-HDLC one that zlib and PNG compute (a
+ * record's check value). Any input is safe; p may be NULL when n is 0. RTP
+ * names a stream header by the low 24 bits of its CRC (doc/rtp.md). */
+MW_API uint32_t mw_crc32(const uint8_t *p, size_t n);
+
 /* Writes the record for a payload into out (size + MW_RECORD_OVERHEAD bytes). */
 MW_API void mw_record_write(uint8_t *out, const uint8_t *payload, size_t size);
 

@@ -1,7 +1,6 @@
 #ifndef MW_RECORD_H
 #define MW_RECORD_H
-#include <stddef.h>
-#include <stdint.h>
-/* CRC-32/ISO-HDLC (polynomial 0xEDB88320 reflected), as zlib computes it. */
-uint32_t mw_crc32(const uint8_t *p, size_t n);
+/* The record framing and its CRC (mw_record_write, mw_record_parse,
+ * mw_crc32) are public API: meshwave/meshwave.h declares them. */
+#include "meshwave/meshwave.h"
 #endif
