@@ -78,8 +78,9 @@ void gst_rtp_meshwave_reasm_clear (GstRtpMeshwaveReasm * r);
 void gst_rtp_meshwave_reasm_set_max_bytes (GstRtpMeshwaveReasm * r,
     gsize max_bytes);
 
-/* RTP packets were lost: the packet being rebuilt is dropped (counted in
- * res->incomplete) and the next whole packet is marked lost. */
+/* RTP packets were lost: the packet being rebuilt is dropped (added to
+ * res->incomplete, which the caller zeroes) and the next whole packet is
+ * marked lost. */
 void gst_rtp_meshwave_reasm_lost (GstRtpMeshwaveReasm * r,
     GstRtpMeshwaveReasmResult * res);
 
