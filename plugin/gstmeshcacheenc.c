@@ -283,8 +283,7 @@ gst_mesh_cache_enc_expected_frames (GstMeshCacheEnc * self)
   if (!gst_pad_peer_query_duration (self->sinkpad, GST_FORMAT_TIME, &dur)
       || dur <= 0)
     return -1;
-  return gst_util_uint64_scale_round (dur, self->fps_n,
-      (guint64) self->fps_d * GST_SECOND);
+  return gst_mesh_time_frames (self->fps_n, self->fps_d, dur);
 }
 
 static GstFlowReturn

@@ -640,12 +640,11 @@ gst_mesh_cache_parse_handle_frame (GstBaseParse * parse,
   }
   gst_buffer_unmap (frame->buffer, &map);
 
-  pts = gst_util_uint64_scale (index, (guint64) self->fps_d * GST_SECOND,
-      self->fps_n);
+  pts = gst_mesh_frame_time (self->fps_n, self->fps_d, index);
   GST_BUFFER_PTS (out) = pts;
   GST_BUFFER_DTS (out) = GST_CLOCK_TIME_NONE;
-  GST_BUFFER_DURATION (out) = gst_util_uint64_scale (index + 1,
-      (guint64) self->fps_d * GST_SECOND, self->fps_n) - pts;
+  GST_BUFFER_DURATION (out) = gst_mesh_frame_time (self->fps_n, self->fps_d,
+      index + 1) - pts;
   GST_BUFFER_OFFSET (out) = index;
   GST_BUFFER_OFFSET_END (out) = index + 1;
   if (index + 1 > self->frames_seen)

@@ -181,3 +181,179 @@ gst_meshwave_header_ident (GstBuffer * header)
   gst_buffer_unmap (header, &map);
   return crc & 0xffffff;
 }
+
+void
+gst_mesh_rate_or_fallback (gint * fps_n, gint * fps_d)
+{
+  if (*fps_n > 0)
+    return;
+  *fps_n = GST_MESH_FALLBACK_FPS_N;
+  *fps_d = GST_MESH_FALLBACK_FPS_D;
+}
+
+GstClockTime
+gst_mesh_frame_time (gint fps_n, gint fps_d, guint64 frame)
+{
+  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
+}
+
+guint64
+gst_mesh_time_frames (gint fps_n, gint fps_d, GstClockTime duration)
+{
+  return gst_util_uint64_scale_round (duration, fps_n,
+      GST_SECOND * (guint64) fps_d);
+}
+
+/* ---- properties stored in fields ---- */
+
+static GQuark
+field_table_quark (void)
+{
+  return g_quark_from_static_string ("gst-mesh-field-table");
+}
+
+void
+gst_mesh_class_install_fields (GObjectClass * klass,
+    const GstMeshField * fields)
+{
+  g_type_set_qdata (G_OBJECT_CLASS_TYPE (klass), field_table_quark (),
+      (gpointer) fields);
+  klass->set_property = gst_mesh_field_set_property;
+  klass->get_property = gst_mesh_field_get_property;
+}
+
+/* The field behind pspec in object, or NULL: the table is the one of the
+ * class that installed the property. */
+static gpointer
+field_of (GObject * object, guint prop_id, GParamSpec * pspec)
+{
+  const GstMeshField *f = g_type_get_qdata (pspec->owner_type,
+      field_table_quark ());
+
+  for (; f && f->prop_id != 0; f++)
+    if (f->prop_id == prop_id)
+      return G_STRUCT_MEMBER_P (object, f->offset);
+  return NULL;
+}
+
+void
+gst_mesh_field_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  gpointer f = field_of (object, prop_id, pspec);
+
+  if (f == NULL) {
+    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+    return;
+  }
+  GST_OBJECT_LOCK (object);
+  switch (G_TYPE_FUNDAMENTAL (G_VALUE_TYPE (value))) {
+    case G_TYPE_BOOLEAN:
+      *(gboolean *) f = g_value_get_boolean (value);
+      break;
+    case G_TYPE_INT:
+      *(gint *) f = g_value_get_int (value);
+      break;
+    case G_TYPE_UINT:
+      *(guint *) f = g_value_get_uint (value);
+      break;
+    case G_TYPE_UINT64:
+      *(guint64 *) f = g_value_get_uint64 (value);
+      break;
+    case G_TYPE_FLOAT:
+      *(gfloat *) f = g_value_get_float (value);
+      break;
+    case G_TYPE_DOUBLE:
+      *(gdouble *) f = g_value_get_double (value);
+      break;
+    case G_TYPE_ENUM:
+      *(gint *) f = g_value_get_enum (value);
+      break;
+    case G_TYPE_STRING:
+      g_free (*(gchar **) f);
+      *(gchar **) f = g_value_dup_string (value);
+      break;
+    default:
+      g_assert_not_reached ();
+  }
+  GST_OBJECT_UNLOCK (object);
+}
+
+void
+gst_mesh_field_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec)
+{
+  gpointer f = field_of (object, prop_id, pspec);
+
+  if (f == NULL) {
+    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+    return;
+  }
+  GST_OBJECT_LOCK (object);
+  switch (G_TYPE_FUNDAMENTAL (G_VALUE_TYPE (value))) {
+    case G_TYPE_BOOLEAN:
+      g_value_set_boolean (value, *(gboolean *) f);
+      break;
+    case G_TYPE_INT:
+      g_value_set_int (value, *(gint *) f);
+      break;
+    case G_TYPE_UINT:
+      g_value_set_uint (value, *(guint *) f);
+      break;
+    case G_TYPE_UINT64:
+      g_value_set_uint64 (value, *(guint64 *) f);
+      break;
+    case G_TYPE_FLOAT:
+      g_value_set_float (value, *(gfloat *) f);
+      break;
+    case G_TYPE_DOUBLE:
+      g_value_set_double (value, *(gdouble *) f);
+      break;
+    case G_TYPE_ENUM:
+      g_value_set_enum (value, *(gint *) f);
+      break;
+    case G_TYPE_STRING:
+      g_value_set_string (value, *(gchar **) f);
+      break;
+    default:
+      g_assert_not_reached ();
+  }
+  GST_OBJECT_UNLOCK (object);
+}
+
+/* ---- counters ---- */
+
+GstStructure *
+gst_mesh_counters_structure (GstObject * object, const gchar * name,
+    const GstMeshCounter * counters, guint n)
+{
+  GstStructure *s = gst_structure_new_empty (name);
+  guint i;
+
+  GST_OBJECT_LOCK (object);
+  for (i = 0; i < n; i++)
+    gst_structure_set (s, counters[i].name, G_TYPE_UINT64,
+        G_STRUCT_MEMBER (guint64, object, counters[i].offset), NULL);
+  GST_OBJECT_UNLOCK (object);
+  return s;
+}
+
+void
+gst_mesh_counters_reset (GstObject * object, const GstMeshCounter * counters,
+    guint n)
+{
+  guint i;
+
+  GST_OBJECT_LOCK (object);
+  for (i = 0; i < n; i++)
+    G_STRUCT_MEMBER (guint64, object, counters[i].offset) = 0;
+  GST_OBJECT_UNLOCK (object);
+}
+
+void
+gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n)
+{
+  GST_OBJECT_LOCK (object);
+  *counter += n;
+  GST_OBJECT_UNLOCK (object);
+}

@@ -43,6 +43,20 @@ G_BEGIN_DECLS
 
 #define GST_MESH_TOPOLOGY_EVENT_NAME "meshwave-topology"
 
+/* A frame rate of 0/1 (unknown or variable) stands for this one wherever a
+ * time must be computed or a stream header written. */
+#define GST_MESH_FALLBACK_FPS_N 25
+#define GST_MESH_FALLBACK_FPS_D 1
+
+/* Replaces a rate whose *fps_n is not positive by the fallback. */
+void gst_mesh_rate_or_fallback (gint * fps_n, gint * fps_d);
+
+/* The time of frame (counted from 0) at fps_n / fps_d; fps_n > 0. */
+GstClockTime gst_mesh_frame_time (gint fps_n, gint fps_d, guint64 frame);
+
+/* The frames that duration covers at fps_n / fps_d, rounded; fps_n > 0. */
+guint64 gst_mesh_time_frames (gint fps_n, gint fps_d, GstClockTime duration);
+
 /* A sticky event carrying the triangle list; triangles is copied. */
 GstEvent *gst_mesh_topology_event_new (guint num_vertices,
     const guint32 * triangles, guint num_triangles);
@@ -68,6 +82,43 @@ gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
 /* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
  * bits of its CRC-32. */
 guint32 gst_meshwave_header_ident (GstBuffer * header);
+
+/* A property that only stores a field of the instance, read and written
+ * under the object lock; its GValue type says the field's C type (boolean,
+ * int, uint, uint64, float, double, enum as gint, string as gchar *). */
+typedef struct
+{
+  guint prop_id;
+  gsize offset;
+} GstMeshField;
+
+/* Makes klass's set_property and get_property serve fields (static
+ * storage, ended by { 0 }). An element with other properties sets its own
+ * functions after this and calls the two below for the rest. */
+void gst_mesh_class_install_fields (GObjectClass * klass,
+    const GstMeshField * fields);
+void gst_mesh_field_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+void gst_mesh_field_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+
+/* A guint64 counter of the instance, kept under the object lock. */
+typedef struct
+{
+  const gchar *name;
+  gsize offset;
+} GstMeshCounter;
+
+/* The counters as a structure called name, taken under the lock. */
+GstStructure *gst_mesh_counters_structure (GstObject * object,
+    const gchar * name, const GstMeshCounter * counters, guint n);
+
+/* Sets every counter to 0. */
+void gst_mesh_counters_reset (GstObject * object,
+    const GstMeshCounter * counters, guint n);
+
+/* Adds n to the counter at *counter, a field of object. */
+void gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n);
 
 G_END_DECLS
 

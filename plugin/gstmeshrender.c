@@ -113,6 +113,8 @@
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 
+#include "meshwave/simulate.h"
+
 #include "gstmeshcommon.h"
 #include "gstmeshelements.h"
 
@@ -127,10 +129,6 @@ GST_DEBUG_CATEGORY_STATIC (gst_mesh_render_debug);
   "width = (int) [ 1, 16384 ], height = (int) [ 1, 16384 ], "           \
   "framerate = (fraction) [ 0/1, MAX ], pixel-aspect-ratio = (fraction) 1/1"
 
-/* The cloth pattern's scene (meshtestsrc pattern=cloth), in metres, for
- * grid=cylinder: the table the cloth drapes over, standing on y = 0. */
-#define CLOTH_CYL_RADIUS 0.09
-#define CLOTH_CYL_TOP 0.20
 
 #define GRID_CELLS 10
 #define CYL_SEGMENTS 48
@@ -543,8 +541,8 @@ box_usable (const MeshBox * b)
 static void
 box_add_cloth_scene (MeshBox * b)
 {
-  const double lo[3] = { -CLOTH_CYL_RADIUS, 0.0, -CLOTH_CYL_RADIUS };
-  const double hi[3] = { CLOTH_CYL_RADIUS, CLOTH_CYL_TOP, CLOTH_CYL_RADIUS };
+  const double lo[3] = { -MW_CLOTH_CYL_RADIUS, 0.0, -MW_CLOTH_CYL_RADIUS };
+  const double hi[3] = { MW_CLOTH_CYL_RADIUS, MW_CLOTH_CYL_TOP, MW_CLOTH_CYL_RADIUS };
   int k;
 
   for (k = 0; k < 3; k++) {
@@ -753,7 +751,7 @@ draw_guides (GstMeshRenderGrid grid, double ground, const double gc[2],
       double a1 = 2.0 * G_PI * (i + 1) / CYL_SEGMENTS;
       /* Drawn 3% inside the real one: the cloth's flat triangles cut the
        * corner of the rim, and the outline must not show through them. */
-      double r = 0.97 * CLOTH_CYL_RADIUS, top = 0.97 * CLOTH_CYL_TOP;
+      double r = 0.97 * MW_CLOTH_CYL_RADIUS, top = 0.97 * MW_CLOTH_CYL_TOP;
       mgl.Vertex3d (r * cos (a0), 0.0, r * sin (a0));
       mgl.Vertex3d (r * cos (a1), 0.0, r * sin (a1));
       mgl.Vertex3d (r * cos (a0), top, r * sin (a0));

@@ -357,8 +357,7 @@ gst_mesh_test_src_do_seek (GstBaseSrc * bsrc, GstSegment * segment)
 static GstClockTime
 gst_mesh_test_src_frame_time (GstMeshTestSrc * src, guint64 frame)
 {
-  return gst_util_uint64_scale (frame, (guint64) src->fps_d * GST_SECOND,
-      src->fps_n);
+  return gst_mesh_frame_time (src->fps_n, src->fps_d, frame);
 }
 
 static void

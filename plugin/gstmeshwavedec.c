@@ -194,17 +194,11 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_ALWAYS,
     GST_STATIC_CAPS (GST_MESH_RAW_CAPS));
 
-static GstClockTime
-frame_time (gint fps_n, gint fps_d, guint64 frame)
-{
-  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
-}
-
 /* The buffer time of frame n in this stream. */
 static GstClockTime
 frame_pts (GstMeshwaveDec * self, guint64 frame)
 {
-  GstClockTimeDiff t = (GstClockTimeDiff) frame_time (self->fps_n,
+  GstClockTimeDiff t = (GstClockTimeDiff) gst_mesh_frame_time (self->fps_n,
       self->fps_d, frame);
 
   if (self->have_offset)
@@ -217,7 +211,7 @@ frame_pts (GstMeshwaveDec * self, guint64 frame)
 static GstClockTime
 frame_duration_guess (GstMeshwaveDec * self)
 {
-  gint n = 25, d = 1;
+  gint n = GST_MESH_FALLBACK_FPS_N, d = GST_MESH_FALLBACK_FPS_D;
 
   g_mutex_lock (&self->lock);
   if (self->have_header) {
@@ -225,7 +219,7 @@ frame_duration_guess (GstMeshwaveDec * self)
     d = self->fps_d;
   }
   g_mutex_unlock (&self->lock);
-  if (n == 25 && d == 1) {
+  if (n == GST_MESH_FALLBACK_FPS_N && d == GST_MESH_FALLBACK_FPS_D) {
     GstCaps *caps = gst_pad_get_current_caps (self->sinkpad);
     gint cn, cd;
 
@@ -236,7 +230,7 @@ frame_duration_guess (GstMeshwaveDec * self)
     if (caps)
       gst_caps_unref (caps);
   }
-  return frame_time (n, d, 1);
+  return gst_mesh_frame_time (n, d, 1);
 }
 
 static GstMeshwaveDecStrategy
@@ -278,8 +272,8 @@ clear_all_locked (GstMeshwaveDec * self)
   gst_buffer_replace (&self->triangles, NULL);
   self->have_header = FALSE;
   self->num_vertices = self->num_triangles = 0;
-  self->fps_n = 25;
-  self->fps_d = 1;
+  self->fps_n = GST_MESH_FALLBACK_FPS_N;
+  self->fps_d = GST_MESH_FALLBACK_FPS_D;
   self->total_frames = 0;
   self->order = MW_ORDER_TIME;
   gst_caps_replace (&self->pending_caps, NULL);
@@ -830,7 +824,7 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
         && self->have_header && info.type != MW_PACKET_HEADER
         && info.type != MW_PACKET_END) {
       self->offset = (GstClockTimeDiff) GST_BUFFER_PTS (buf) -
-          (GstClockTimeDiff) frame_time (self->fps_n, self->fps_d,
+          (GstClockTimeDiff) gst_mesh_frame_time (self->fps_n, self->fps_d,
           info.first_frame);
       self->have_offset = TRUE;
     }

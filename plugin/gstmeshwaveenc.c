@@ -272,12 +272,6 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_STATIC_CAPS (GST_MESHWAVE_CAPS ", "
         "stream-format = (string) { packet, mwv }"));
 
-static GstClockTime
-frame_time (gint fps_n, gint fps_d, guint64 frame)
-{
-  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
-}
-
 /* Frames per tree, for the latency: the segment, or the whole animation. */
 static guint64
 tree_frames (GstMeshwaveEnc * self, guint segment)
@@ -296,8 +290,7 @@ tree_frames (GstMeshwaveEnc * self, guint segment)
   GST_OBJECT_UNLOCK (self);
   if (fps_n > 0 && gst_pad_peer_query_duration (self->sinkpad,
           GST_FORMAT_TIME, &dur) && dur > 0) {
-    frames = gst_util_uint64_scale_round (dur, fps_n,
-        GST_SECOND * (guint64) fps_d);
+    frames = gst_mesh_time_frames (fps_n, fps_d, dur);
     if (frames > 0)
       return MIN (frames, MAX_TREE_FRAMES);
   }
@@ -318,8 +311,7 @@ latency_rate (GstMeshwaveEnc * self, gint * fps_n, gint * fps_d)
   GST_OBJECT_UNLOCK (self);
   if (*fps_n > 0)
     return;
-  *fps_n = 25;
-  *fps_d = 1;
+  gst_mesh_rate_or_fallback (fps_n, fps_d);
   caps = gst_pad_peer_query_caps (self->sinkpad, NULL);
   if (caps && !gst_caps_is_empty (caps) && !gst_caps_is_any (caps)) {
     const GstStructure *s = gst_caps_get_structure (caps, 0);
@@ -345,7 +337,7 @@ own_latency (GstMeshwaveEnc * self)
   segment = self->segment;
   GST_OBJECT_UNLOCK (self);
   latency_rate (self, &fps_n, &fps_d);
-  return frame_time (fps_n, fps_d, tree_frames (self, segment));
+  return gst_mesh_frame_time (fps_n, fps_d, tree_frames (self, segment));
 }
 
 static void
@@ -393,6 +385,7 @@ gst_meshwave_enc_open_stream (GstMeshwaveEnc * self)
   mw_encoder_settings s;
   GstMapInfo map;
   gint64 dur = -1;
+  gint fps_n, fps_d;
   int err;
 
   fill_settings (self, &s);
@@ -401,8 +394,11 @@ gst_meshwave_enc_open_stream (GstMeshwaveEnc * self)
         ("A segment needs at least 2 frames"), ("segment=1"));
     return FALSE;
   }
-  s.fps_num = self->fps_n > 0 ? (uint32_t) self->fps_n : 25;
-  s.fps_den = self->fps_n > 0 ? (uint32_t) self->fps_d : 1;
+  fps_n = self->fps_n;
+  fps_d = self->fps_d;
+  gst_mesh_rate_or_fallback (&fps_n, &fps_d);
+  s.fps_num = (uint32_t) fps_n;
+  s.fps_den = (uint32_t) fps_d;
 
   /* The frame count goes into the header when upstream knows it (not
    * after a seek: the stream then starts in the middle). */
@@ -413,8 +409,7 @@ gst_meshwave_enc_open_stream (GstMeshwaveEnc * self)
       s.total_frames = (uint64_t) dur;
     } else if (self->fps_n > 0 && gst_pad_peer_query_duration (self->sinkpad,
             GST_FORMAT_TIME, &dur) && dur > 0) {
-      s.total_frames = gst_util_uint64_scale_round (dur, s.fps_num,
-          GST_SECOND * (guint64) s.fps_den);
+      s.total_frames = gst_mesh_time_frames (fps_n, fps_d, dur);
     }
   }
 
@@ -444,16 +439,17 @@ gst_meshwave_enc_send_src_caps (GstMeshwaveEnc * self)
 {
   GstCaps *caps;
   gboolean ok;
+  gint fps_n = self->fps_n, fps_d = self->fps_d;
 
   if (!self->src_caps_pending)
     return TRUE;
+  gst_mesh_rate_or_fallback (&fps_n, &fps_d);
   self->out_format =
       gst_meshwave_src_wants_mwv (self->srcpad) ? OUT_MWV : OUT_PACKET;
   caps = gst_caps_new_simple (GST_MESHWAVE_MEDIA_TYPE,
       "vertices", G_TYPE_INT, (gint) self->num_vertices,
       "triangles", G_TYPE_INT, (gint) self->num_triangles,
-      "framerate", GST_TYPE_FRACTION,
-      self->fps_n > 0 ? self->fps_n : 25, self->fps_n > 0 ? self->fps_d : 1,
+      "framerate", GST_TYPE_FRACTION, fps_n, fps_d,
       "stream-format", G_TYPE_STRING,
       self->out_format == OUT_MWV ? "mwv" : "packet", NULL);
   GST_DEBUG_OBJECT (self, "src caps %" GST_PTR_FORMAT, (gpointer) caps);
@@ -479,9 +475,10 @@ gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
     GstBuffer *buf;
     GstMapInfo map;
     GstClockTime pts, end;
-    gint fps_n = self->fps_n > 0 ? self->fps_n : 25;
-    gint fps_d = self->fps_n > 0 ? self->fps_d : 1;
+    gint fps_n = self->fps_n, fps_d = self->fps_d;
     GstFlowReturn r;
+
+    gst_mesh_rate_or_fallback (&fps_n, &fps_d);
 
     if (pkt.size > MW_RECORD_MAX_PAYLOAD) {
       GST_ELEMENT_ERROR (self, STREAM, ENCODE, (NULL),
@@ -498,9 +495,9 @@ gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
       buf = gst_buffer_new_memdup (pkt.data, pkt.size);
     }
 
-    pts = self->ts_base + frame_time (fps_n, fps_d, pkt.first_frame);
+    pts = self->ts_base + gst_mesh_frame_time (fps_n, fps_d, pkt.first_frame);
     if (pkt.type == MW_PACKET_KEY || pkt.type == MW_PACKET_NODES)
-      end = self->ts_base + frame_time (fps_n, fps_d, pkt.last_frame + 1);
+      end = self->ts_base + gst_mesh_frame_time (fps_n, fps_d, pkt.last_frame + 1);
     else
       end = pts;
     GST_BUFFER_PTS (buf) = pts;

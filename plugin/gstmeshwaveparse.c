@@ -121,8 +121,7 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
 static GstClockTime
 frame_time (GstMeshwaveParse * self, guint64 frame)
 {
-  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) self->fps_d,
-      self->fps_n);
+  return gst_mesh_frame_time (self->fps_n, self->fps_d, frame);
 }
 
 static void
@@ -131,8 +130,8 @@ gst_meshwave_parse_reset (GstMeshwaveParse * self)
   gst_buffer_replace (&self->header, NULL);
   self->have_info = FALSE;
   self->num_vertices = self->num_triangles = 0;
-  self->fps_n = 25;
-  self->fps_d = 1;
+  self->fps_n = GST_MESH_FALLBACK_FPS_N;
+  self->fps_d = GST_MESH_FALLBACK_FPS_D;
   self->total_frames = 0;
   self->segment_frames = 0;
   self->out_format = OUT_PACKET;

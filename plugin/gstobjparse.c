@@ -104,8 +104,7 @@ gst_obj_parse_reset (GstObjParse * self)
 static GstClockTime
 gst_obj_parse_frame_time (GstObjParse * self, guint64 frame)
 {
-  return gst_util_uint64_scale (frame, (guint64) self->fps_d * GST_SECOND,
-      self->fps_n);
+  return gst_mesh_frame_time (self->fps_n, self->fps_d, frame);
 }
 
 static void

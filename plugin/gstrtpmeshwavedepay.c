@@ -116,6 +116,29 @@ typedef struct
   gboolean discont;
 } Held;
 
+static const GstMeshField fields[] = {
+  {PROP_REQUEST_HEADER, G_STRUCT_OFFSET (GstRtpMeshwaveDepay, request_header)},
+  {PROP_REQUEST_INTERVAL, G_STRUCT_OFFSET (GstRtpMeshwaveDepay,
+          request_interval)},
+  {PROP_MAX_REASSEMBLY_BYTES, G_STRUCT_OFFSET (GstRtpMeshwaveDepay,
+          max_reassembly_bytes)},
+  {0}
+};
+
+#define COUNTER(name, field) { name, G_STRUCT_OFFSET (GstRtpMeshwaveDepay, field) }
+static const GstMeshCounter counters[] = {
+  COUNTER ("rtp-packets", rtp_packets),
+  COUNTER ("packets-out", packets_out),
+  COUNTER ("headers-out", headers_out),
+  COUNTER ("incomplete", incomplete),
+  COUNTER ("no-header", no_header),
+  COUNTER ("bad", bad),
+  COUNTER ("header-requests", requests),
+  COUNTER ("over-limit", over_limit),
+  COUNTER ("held-bytes", held_now),
+};
+#undef COUNTER
+
 G_DEFINE_TYPE (GstRtpMeshwaveDepay, gst_rtp_meshwave_depay,
     GST_TYPE_RTP_BASE_DEPAYLOAD)
 GST_ELEMENT_REGISTER_DEFINE (rtpmeshwavedepay, "rtpmeshwavedepay",
@@ -170,9 +193,7 @@ request_header (GstRtpMeshwaveDepay * self, const gchar * why)
     return;
   self->last_request = now;
   GST_INFO_OBJECT (self, "asking for the stream header: %s", why);
-  GST_OBJECT_LOCK (self);
-  self->requests++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->requests, 1);
   gst_pad_push_event (base->sinkpad,
       gst_video_event_new_upstream_force_key_unit (GST_CLOCK_TIME_NONE, TRUE,
           0));
@@ -325,18 +346,24 @@ held_free (Held * h)
   g_free (h);
 }
 
+/* Drops the oldest held packet, counted in *counter; FALSE when none. */
+static gboolean
+drop_oldest (GstRtpMeshwaveDepay * self, guint64 * counter)
+{
+  Held *h = g_queue_pop_head (&self->held);
+
+  if (h == NULL)
+    return FALSE;
+  self->held_bytes -= gst_buffer_get_size (h->packet);
+  gst_mesh_counter_add (GST_OBJECT (self), counter, 1);
+  held_free (h);
+  return TRUE;
+}
+
 static void
 drop_held (GstRtpMeshwaveDepay * self)
 {
-  Held *h;
-
-  while ((h = g_queue_pop_head (&self->held))) {
-    GST_OBJECT_LOCK (self);
-    self->no_header++;
-    GST_OBJECT_UNLOCK (self);
-    held_free (h);
-  }
-  self->held_bytes = 0;
+  while (drop_oldest (self, &self->no_header));
 }
 
 /* Keeps a packet whose header has not come (yet), dropping the oldest
@@ -354,14 +381,8 @@ hold_packet (GstRtpMeshwaveDepay * self, GstBuffer * packet, guint32 ident,
   h->discont = discont;
   g_queue_push_tail (&self->held, h);
   self->held_bytes += gst_buffer_get_size (packet);
-  while (self->held.length > HOLD_MAX_PACKETS) {
-    h = g_queue_pop_head (&self->held);
-    self->held_bytes -= gst_buffer_get_size (h->packet);
-    GST_OBJECT_LOCK (self);
-    self->no_header++;
-    GST_OBJECT_UNLOCK (self);
-    held_free (h);
-  }
+  while (self->held.length > HOLD_MAX_PACKETS)
+    drop_oldest (self, &self->no_header);
 }
 
 /* Keeps the held packets and the packet being rebuilt within
@@ -371,19 +392,12 @@ static void
 enforce_bound (GstRtpMeshwaveDepay * self)
 {
   gsize max, reasm = gst_rtp_meshwave_reasm_held (&self->reasm);
-  Held *h;
 
   GST_OBJECT_LOCK (self);
   max = self->max_reassembly_bytes;
   GST_OBJECT_UNLOCK (self);
   while (self->held_bytes + reasm > max
-      && (h = g_queue_pop_head (&self->held))) {
-    self->held_bytes -= gst_buffer_get_size (h->packet);
-    GST_OBJECT_LOCK (self);
-    self->over_limit++;
-    GST_OBJECT_UNLOCK (self);
-    held_free (h);
-  }
+      && drop_oldest (self, &self->over_limit));
   GST_OBJECT_LOCK (self);
   self->held_now = self->held_bytes + reasm;
   GST_OBJECT_UNLOCK (self);
@@ -419,17 +433,13 @@ handle_packet (GstRtpMeshwaveDepay * self, GstBuffer * packet, guint32 ident,
           push_data (self, h->packet, h->type, h->pts, h->discont);
           g_free (h);
         } else {
-          GST_OBJECT_LOCK (self);
-          self->no_header++;
-          GST_OBJECT_UNLOCK (self);
+          gst_mesh_counter_add (GST_OBJECT (self), &self->no_header, 1);
           held_free (h);
         }
       }
       self->held_bytes = 0;
     } else {
-      GST_OBJECT_LOCK (self);
-      self->bad++;
-      GST_OBJECT_UNLOCK (self);
+      gst_mesh_counter_add (GST_OBJECT (self), &self->bad, 1);
     }
     gst_buffer_unref (packet);
     return;
@@ -553,11 +563,8 @@ gst_rtp_meshwave_depay_change_state (GstElement * element,
 
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     clear_state (self);
-    GST_OBJECT_LOCK (self);
-    self->rtp_packets = self->packets_out = self->headers_out = 0;
-    self->incomplete = self->no_header = self->bad = self->requests = 0;
-    self->over_limit = self->held_now = 0;
-    GST_OBJECT_UNLOCK (self);
+    gst_mesh_counters_reset (GST_OBJECT (self), counters,
+        G_N_ELEMENTS (counters));
   }
   ret = GST_ELEMENT_CLASS (gst_rtp_meshwave_depay_parent_class)->change_state
       (element, transition);
@@ -566,79 +573,16 @@ gst_rtp_meshwave_depay_change_state (GstElement * element,
   return ret;
 }
 
-static GstStructure *
-gst_rtp_meshwave_depay_stats (GstRtpMeshwaveDepay * self)
-{
-  GstStructure *s;
-
-  GST_OBJECT_LOCK (self);
-  s = gst_structure_new ("application/x-rtp-meshwave-depay-stats",
-      "rtp-packets", G_TYPE_UINT64, self->rtp_packets,
-      "packets-out", G_TYPE_UINT64, self->packets_out,
-      "headers-out", G_TYPE_UINT64, self->headers_out,
-      "incomplete", G_TYPE_UINT64, self->incomplete,
-      "no-header", G_TYPE_UINT64, self->no_header,
-      "bad", G_TYPE_UINT64, self->bad,
-      "header-requests", G_TYPE_UINT64, self->requests,
-      "over-limit", G_TYPE_UINT64, self->over_limit,
-      "held-bytes", G_TYPE_UINT64, self->held_now, NULL);
-  GST_OBJECT_UNLOCK (self);
-  return s;
-}
-
-static void
-gst_rtp_meshwave_depay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstRtpMeshwaveDepay *self = GST_RTP_MESHWAVE_DEPAY (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_REQUEST_HEADER:
-      self->request_header = g_value_get_boolean (value);
-      break;
-    case PROP_REQUEST_INTERVAL:
-      self->request_interval = g_value_get_uint64 (value);
-      break;
-    case PROP_MAX_REASSEMBLY_BYTES:
-      self->max_reassembly_bytes = g_value_get_uint (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
 static void
 gst_rtp_meshwave_depay_get_property (GObject * object, guint prop_id,
     GValue * value, GParamSpec * pspec)
 {
-  GstRtpMeshwaveDepay *self = GST_RTP_MESHWAVE_DEPAY (object);
-
-  switch (prop_id) {
-    case PROP_REQUEST_HEADER:
-      GST_OBJECT_LOCK (self);
-      g_value_set_boolean (value, self->request_header);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_REQUEST_INTERVAL:
-      GST_OBJECT_LOCK (self);
-      g_value_set_uint64 (value, self->request_interval);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_MAX_REASSEMBLY_BYTES:
-      GST_OBJECT_LOCK (self);
-      g_value_set_uint (value, self->max_reassembly_bytes);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed (value, gst_rtp_meshwave_depay_stats (self));
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
+  if (prop_id == PROP_STATS)
+    g_value_take_boxed (value, gst_mesh_counters_structure (GST_OBJECT
+            (object), "application/x-rtp-meshwave-depay-stats", counters,
+            G_N_ELEMENTS (counters)));
+  else
+    gst_mesh_field_get_property (object, prop_id, value, pspec);
 }
 
 static void
@@ -662,7 +606,7 @@ gst_rtp_meshwave_depay_class_init (GstRtpMeshwaveDepayClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_rtp_meshwave_depay_debug, "rtpmeshwavedepay",
       0, "meshwave RTP depayloader");
 
-  gobject_class->set_property = gst_rtp_meshwave_depay_set_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->get_property = gst_rtp_meshwave_depay_get_property;
   gobject_class->finalize = gst_rtp_meshwave_depay_finalize;
   element_class->change_state =

@@ -96,6 +96,24 @@ struct _GstRtpMeshwavePay
       header_requests, dropped;
 };
 
+static const GstMeshField fields[] = {
+  {PROP_CONFIG_INTERVAL, G_STRUCT_OFFSET (GstRtpMeshwavePay, config_interval)},
+  {PROP_CONFIG_IN_CAPS, G_STRUCT_OFFSET (GstRtpMeshwavePay, config_in_caps)},
+  {0}
+};
+
+#define COUNTER(name, field) { name, G_STRUCT_OFFSET (GstRtpMeshwavePay, field) }
+static const GstMeshCounter counters[] = {
+  COUNTER ("packets-in", packets_in),
+  COUNTER ("rtp-packets", rtp_packets),
+  COUNTER ("fragmented", fragmented),
+  COUNTER ("headers-in", headers_in),
+  COUNTER ("header-repeats", header_repeats),
+  COUNTER ("header-requests", header_requests),
+  COUNTER ("dropped", dropped),
+};
+#undef COUNTER
+
 G_DEFINE_TYPE (GstRtpMeshwavePay, gst_rtp_meshwave_pay,
     GST_TYPE_RTP_BASE_PAYLOAD)
 GST_ELEMENT_REGISTER_DEFINE (rtpmeshwavepay, "rtpmeshwavepay",
@@ -217,11 +235,8 @@ gst_rtp_meshwave_pay_send (GstRtpMeshwavePay * self, GstBuffer * packet,
     n++;
   }
 
-  GST_OBJECT_LOCK (self);
-  self->rtp_packets += n;
-  if (n > 1)
-    self->fragmented++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->rtp_packets, n);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->fragmented, n > 1);
   GST_LOG_OBJECT (self, "packet type %d, %" G_GSIZE_FORMAT " bytes in %u RTP "
       "packets, pts %" GST_TIME_FORMAT, type, size, n, GST_TIME_ARGS (pts));
   return gst_rtp_base_payload_push_list (base, list);
@@ -274,9 +289,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
   gboolean forced;
   int err;
 
-  GST_OBJECT_LOCK (self);
-  self->packets_in++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->packets_in, 1);
 
   if (!gst_buffer_map (buffer, &map, GST_MAP_READ)) {
     gst_buffer_unref (buffer);
@@ -337,9 +350,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
   if (header_due (self, &info, rt, &forced)) {
     GST_DEBUG_OBJECT (self, "header again (%s) before a packet of segment %u",
         forced ? "requested" : "interval", info.segment);
-    GST_OBJECT_LOCK (self);
-    self->header_repeats++;
-    GST_OBJECT_UNLOCK (self);
+    gst_mesh_counter_add (GST_OBJECT (self), &self->header_repeats, 1);
     self->last_header_rt = rt;
     ret = gst_rtp_meshwave_pay_send (self, self->header, MW_PACKET_HEADER,
         self->ident, pts, FALSE);
@@ -355,9 +366,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
   return ret;
 
 drop:
-  GST_OBJECT_LOCK (self);
-  self->dropped++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->dropped, 1);
   gst_buffer_unref (buffer);
   return GST_FLOW_OK;
 }
@@ -423,10 +432,9 @@ gst_rtp_meshwave_pay_change_state (GstElement * element,
     g_clear_pointer (&self->caps_config, g_free);
     GST_OBJECT_LOCK (self);
     self->force_header = FALSE;
-    self->packets_in = self->rtp_packets = self->fragmented = 0;
-    self->headers_in = self->header_repeats = self->header_requests = 0;
-    self->dropped = 0;
     GST_OBJECT_UNLOCK (self);
+    gst_mesh_counters_reset (GST_OBJECT (self), counters,
+        G_N_ELEMENTS (counters));
   }
   ret = GST_ELEMENT_CLASS (gst_rtp_meshwave_pay_parent_class)->change_state
       (element, transition);
@@ -437,69 +445,16 @@ gst_rtp_meshwave_pay_change_state (GstElement * element,
   return ret;
 }
 
-static GstStructure *
-gst_rtp_meshwave_pay_stats (GstRtpMeshwavePay * self)
-{
-  GstStructure *s;
-
-  GST_OBJECT_LOCK (self);
-  s = gst_structure_new ("application/x-rtp-meshwave-pay-stats",
-      "packets-in", G_TYPE_UINT64, self->packets_in,
-      "rtp-packets", G_TYPE_UINT64, self->rtp_packets,
-      "fragmented", G_TYPE_UINT64, self->fragmented,
-      "headers-in", G_TYPE_UINT64, self->headers_in,
-      "header-repeats", G_TYPE_UINT64, self->header_repeats,
-      "header-requests", G_TYPE_UINT64, self->header_requests,
-      "dropped", G_TYPE_UINT64, self->dropped, NULL);
-  GST_OBJECT_UNLOCK (self);
-  return s;
-}
-
-static void
-gst_rtp_meshwave_pay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstRtpMeshwavePay *self = GST_RTP_MESHWAVE_PAY (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_CONFIG_INTERVAL:
-      self->config_interval = g_value_get_int (value);
-      break;
-    case PROP_CONFIG_IN_CAPS:
-      self->config_in_caps = g_value_get_boolean (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
 static void
 gst_rtp_meshwave_pay_get_property (GObject * object, guint prop_id,
     GValue * value, GParamSpec * pspec)
 {
-  GstRtpMeshwavePay *self = GST_RTP_MESHWAVE_PAY (object);
-
-  switch (prop_id) {
-    case PROP_CONFIG_INTERVAL:
-      GST_OBJECT_LOCK (self);
-      g_value_set_int (value, self->config_interval);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_CONFIG_IN_CAPS:
-      GST_OBJECT_LOCK (self);
-      g_value_set_boolean (value, self->config_in_caps);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed (value, gst_rtp_meshwave_pay_stats (self));
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
+  if (prop_id == PROP_STATS)
+    g_value_take_boxed (value, gst_mesh_counters_structure (GST_OBJECT
+            (object), "application/x-rtp-meshwave-pay-stats", counters,
+            G_N_ELEMENTS (counters)));
+  else
+    gst_mesh_field_get_property (object, prop_id, value, pspec);
 }
 
 static void
@@ -522,7 +477,7 @@ gst_rtp_meshwave_pay_class_init (GstRtpMeshwavePayClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_rtp_meshwave_pay_debug, "rtpmeshwavepay", 0,
       "meshwave RTP payloader");
 
-  gobject_class->set_property = gst_rtp_meshwave_pay_set_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->get_property = gst_rtp_meshwave_pay_get_property;
   gobject_class->finalize = gst_rtp_meshwave_pay_finalize;
   element_class->change_state =

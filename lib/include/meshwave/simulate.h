@@ -19,6 +19,17 @@ typedef enum mw_pattern {
     MW_PATTERN_WAVE = 1   /* a travelling sine wave over a square grid */
 } mw_pattern;
 
+/* The cloth scene, in metres: y is up, the ground is y = 0, and the
+ * cylinder's axis is x = z = 0. A renderer that draws the scene (meshrender
+ * grid=cylinder) takes its sizes from here. */
+#define MW_CLOTH_RADIUS 0.18         /* the disc of fabric, 0.36 m across */
+#define MW_CLOTH_CYL_RADIUS 0.09     /* the cylinder, 0.18 m across */
+#define MW_CLOTH_CYL_TOP 0.20        /* its top cap; it stands on the ground */
+#define MW_CLOTH_RIM 0.004           /* the cap's edge is rounded with this radius */
+#define MW_CLOTH_THICKNESS 0.002     /* the fabric keeps this far from cylinder and ground */
+#define MW_CLOTH_DROP 0.02           /* frame 0 is this far above the margin */
+#define MW_CLOTH_START_Y (MW_CLOTH_CYL_TOP + MW_CLOTH_THICKNESS + MW_CLOTH_DROP)
+
 typedef struct mw_sim mw_sim;
 
 /*
@@ -28,9 +39,7 @@ typedef struct mw_sim mw_sim;
  * (25 for the cloth when 0). Deterministic: the same arguments give the same
  * floats on the same platform. MW_EINVAL, MW_ENOMEM.
  * fps must be 0 or within [0.01, 1e6]; resolution at most 1 << 24.
- * The cloth scene, in metres: y up, ground at y = 0, the cylinder's axis at
- * x = z = 0, its top cap at y = 0.2 with the rim rounded to 4 mm; the fabric
- * keeps 2 mm away from both, and falls from 2 cm above. Its physics rate grows
+ * The cloth scene is the MW_CLOTH_* constants above. Its physics rate grows
  * with the resolution, so the cost per frame grows a little faster than the
  * vertex count (about 1 ms at the default, 1.5 s at 100 k vertices).
  */

@@ -1,21 +1,16 @@
 /*
  * Internals of the built-in animations (simulate.h): the cloth drape that
- * patterns.c dispatches to, and the scene it runs in. Tests include this to
- * check the scene; nothing here is installed.
+ * patterns.c dispatches to. Tests include this to check the cloth; nothing
+ * here is installed.
  */
 #ifndef MW_SIM_INTERNAL_H
 #define MW_SIM_INTERNAL_H
 
 #include <stdint.h>
 
-/* The cloth scene, in metres; y is up and the ground is y = 0. */
-#define MW_CLOTH_RADIUS 0.18         /* the disc of fabric, 0.36 m across */
-#define MW_CLOTH_CYL_RADIUS 0.09     /* the cylinder, 0.18 m across, axis x = z = 0 */
-#define MW_CLOTH_CYL_TOP 0.20        /* its top cap; it stands on the ground */
-#define MW_CLOTH_RIM 0.004           /* the cap's edge is rounded with this radius */
-#define MW_CLOTH_THICKNESS 0.002     /* collision margin around cylinder and ground */
-#define MW_CLOTH_DROP 0.02           /* frame 0 is this far above the margin */
-#define MW_CLOTH_START_Y (MW_CLOTH_CYL_TOP + MW_CLOTH_THICKNESS + MW_CLOTH_DROP)
+#include "meshwave/simulate.h"
+
+/* The scene's sizes (MW_CLOTH_RADIUS, ...) are public, in simulate.h. */
 #define MW_CLOTH_DEFAULT_RESOLUTION 441u
 
 typedef struct mw_cloth mw_cloth;
