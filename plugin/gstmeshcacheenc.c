@@ -139,6 +139,15 @@ struct _GstMeshCacheEnc
   GArray *times;                /* their times (gfloat) */
 };
 
+static const GstMeshField fields[] = {
+  {PROP_FORMAT, G_STRUCT_OFFSET (GstMeshCacheEnc, format)},
+  {PROP_TOPOLOGY_LOCATION, G_STRUCT_OFFSET (GstMeshCacheEnc,
+          topology_location)},
+  {PROP_START_FRAME, G_STRUCT_OFFSET (GstMeshCacheEnc, start_frame)},
+  {PROP_SAMPLE_RATE, G_STRUCT_OFFSET (GstMeshCacheEnc, sample_rate)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshCacheEnc, gst_mesh_cache_enc, GST_TYPE_ELEMENT)
 GST_ELEMENT_REGISTER_DEFINE (meshcacheenc, "meshcacheenc", GST_RANK_NONE,
     GST_TYPE_MESH_CACHE_ENC)
@@ -620,61 +629,6 @@ gst_mesh_cache_enc_change_state (GstElement * element,
 }
 
 static void
-gst_mesh_cache_enc_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstMeshCacheEnc *self = GST_MESH_CACHE_ENC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_FORMAT:
-      self->format = g_value_get_enum (value);
-      break;
-    case PROP_TOPOLOGY_LOCATION:
-      g_free (self->topology_location);
-      self->topology_location = g_value_dup_string (value);
-      break;
-    case PROP_START_FRAME:
-      self->start_frame = g_value_get_float (value);
-      break;
-    case PROP_SAMPLE_RATE:
-      self->sample_rate = g_value_get_float (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_mesh_cache_enc_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstMeshCacheEnc *self = GST_MESH_CACHE_ENC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_FORMAT:
-      g_value_set_enum (value, self->format);
-      break;
-    case PROP_TOPOLOGY_LOCATION:
-      g_value_set_string (value, self->topology_location);
-      break;
-    case PROP_START_FRAME:
-      g_value_set_float (value, self->start_frame);
-      break;
-    case PROP_SAMPLE_RATE:
-      g_value_set_float (value, self->sample_rate);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
 gst_mesh_cache_enc_finalize (GObject * object)
 {
   GstMeshCacheEnc *self = GST_MESH_CACHE_ENC (object);
@@ -694,8 +648,7 @@ gst_mesh_cache_enc_class_init (GstMeshCacheEncClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_mesh_cache_enc_debug, "meshcacheenc", 0,
       "PC2 / MDD point-cache writer");
 
-  gobject_class->set_property = gst_mesh_cache_enc_set_property;
-  gobject_class->get_property = gst_mesh_cache_enc_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_mesh_cache_enc_finalize;
 
   /**

@@ -145,6 +145,13 @@ struct _GstMeshCacheParse
   guint64 frames_seen;          /* one past the highest frame output */
 };
 
+static const GstMeshField fields[] = {
+  {PROP_TOPOLOGY, G_STRUCT_OFFSET (GstMeshCacheParse, topology)},
+  {PROP_FORMAT, G_STRUCT_OFFSET (GstMeshCacheParse, format)},
+  {PROP_FRAMERATE, G_STRUCT_OFFSET (GstMeshCacheParse, prop_fps_n)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshCacheParse, gst_mesh_cache_parse, GST_TYPE_BASE_PARSE)
 GST_ELEMENT_REGISTER_DEFINE (meshcacheparse, "meshcacheparse", GST_RANK_NONE,
     GST_TYPE_MESH_CACHE_PARSE)
@@ -752,64 +759,6 @@ gst_mesh_cache_parse_sink_event (GstBaseParse * parse, GstEvent * event)
 }
 
 static void
-gst_mesh_cache_parse_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstMeshCacheParse *self = GST_MESH_CACHE_PARSE (object);
-
-  switch (prop_id) {
-    case PROP_TOPOLOGY:
-      GST_OBJECT_LOCK (self);
-      g_free (self->topology);
-      self->topology = g_value_dup_string (value);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_FORMAT:
-      GST_OBJECT_LOCK (self);
-      self->format = g_value_get_enum (value);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_FRAMERATE:
-      GST_OBJECT_LOCK (self);
-      self->prop_fps_n = gst_value_get_fraction_numerator (value);
-      self->prop_fps_d = gst_value_get_fraction_denominator (value);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-}
-
-static void
-gst_mesh_cache_parse_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstMeshCacheParse *self = GST_MESH_CACHE_PARSE (object);
-
-  switch (prop_id) {
-    case PROP_TOPOLOGY:
-      GST_OBJECT_LOCK (self);
-      g_value_set_string (value, self->topology);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_FORMAT:
-      GST_OBJECT_LOCK (self);
-      g_value_set_enum (value, self->format);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_FRAMERATE:
-      GST_OBJECT_LOCK (self);
-      gst_value_set_fraction (value, self->prop_fps_n, self->prop_fps_d);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-}
-
-static void
 gst_mesh_cache_parse_finalize (GObject * object)
 {
   GstMeshCacheParse *self = GST_MESH_CACHE_PARSE (object);
@@ -829,8 +778,7 @@ gst_mesh_cache_parse_class_init (GstMeshCacheParseClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_mesh_cache_parse_debug, "meshcacheparse", 0,
       "PC2 / MDD point-cache parser");
 
-  gobject_class->set_property = gst_mesh_cache_parse_set_property;
-  gobject_class->get_property = gst_mesh_cache_parse_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_mesh_cache_parse_finalize;
 
   /**

@@ -204,7 +204,16 @@ gst_mesh_time_frames (gint fps_n, gint fps_d, GstClockTime duration)
       GST_SECOND * (guint64) fps_d);
 }
 
-/* ---- properties stored in fields ---- */
+/* ---- properties stored in fields, and counters ---- */
+
+/* What a class registered, on its GType. */
+typedef struct
+{
+  const GstMeshField *fields;
+  guint counters_prop;
+  const gchar *counters_name;
+  const GstMeshCounter *counters;
+} FieldTable;
 
 static GQuark
 field_table_quark (void)
@@ -212,14 +221,38 @@ field_table_quark (void)
   return g_quark_from_static_string ("gst-mesh-field-table");
 }
 
+static FieldTable *
+field_table (GType type)
+{
+  return g_type_get_qdata (type, field_table_quark ());
+}
+
 void
 gst_mesh_class_install_fields (GObjectClass * klass,
     const GstMeshField * fields)
 {
-  g_type_set_qdata (G_OBJECT_CLASS_TYPE (klass), field_table_quark (),
-      (gpointer) fields);
+  /* One per class, for the life of the process, as the class itself. */
+  FieldTable *t = g_new0 (FieldTable, 1);
+
+  t->fields = fields;
+  g_type_set_qdata (G_OBJECT_CLASS_TYPE (klass), field_table_quark (), t);
   klass->set_property = gst_mesh_field_set_property;
   klass->get_property = gst_mesh_field_get_property;
+}
+
+void
+gst_mesh_class_install_counters (GObjectClass * klass, guint prop_id,
+    const gchar * name, const gchar * blurb, const GstMeshCounter * counters)
+{
+  FieldTable *t = field_table (G_OBJECT_CLASS_TYPE (klass));
+
+  g_return_if_fail (t != NULL);
+  t->counters_prop = prop_id;
+  t->counters_name = name;
+  t->counters = counters;
+  g_object_class_install_property (klass, prop_id,
+      g_param_spec_boxed ("meshwave-stats", "meshwave statistics", blurb,
+          GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 }
 
 /* The field behind pspec in object, or NULL: the table is the one of the
@@ -227,13 +260,57 @@ gst_mesh_class_install_fields (GObjectClass * klass,
 static gpointer
 field_of (GObject * object, guint prop_id, GParamSpec * pspec)
 {
-  const GstMeshField *f = g_type_get_qdata (pspec->owner_type,
-      field_table_quark ());
+  const FieldTable *t = field_table (pspec->owner_type);
+  const GstMeshField *f;
 
-  for (; f && f->prop_id != 0; f++)
+  for (f = t ? t->fields : NULL; f && f->prop_id != 0; f++)
     if (f->prop_id == prop_id)
       return G_STRUCT_MEMBER_P (object, f->offset);
   return NULL;
+}
+
+/* Copies between a field and a GValue of the field's type: into the field
+ * when store, else out of it. */
+static void
+field_copy (gpointer f, GValue * value, gboolean store)
+{
+#define COPY(ctype, get, set)                   \
+  if (store)                                    \
+    *(ctype *) f = get (value);                 \
+  else                                          \
+    set (value, *(ctype *) f);                  \
+  break
+
+  switch (G_TYPE_FUNDAMENTAL (G_VALUE_TYPE (value))) {
+    case G_TYPE_BOOLEAN:
+      COPY (gboolean, g_value_get_boolean, g_value_set_boolean);
+    case G_TYPE_INT:
+      COPY (gint, g_value_get_int, g_value_set_int);
+    case G_TYPE_UINT:
+      COPY (guint, g_value_get_uint, g_value_set_uint);
+    case G_TYPE_UINT64:
+      COPY (guint64, g_value_get_uint64, g_value_set_uint64);
+    case G_TYPE_FLOAT:
+      COPY (gfloat, g_value_get_float, g_value_set_float);
+    case G_TYPE_DOUBLE:
+      COPY (gdouble, g_value_get_double, g_value_set_double);
+    case G_TYPE_ENUM:
+      COPY (gint, g_value_get_enum, g_value_set_enum);
+    case G_TYPE_STRING:
+      if (store)
+        g_free (*(gchar **) f);
+      COPY (gchar *, g_value_dup_string, g_value_set_string);
+    default:
+      g_assert (G_VALUE_TYPE (value) == GST_TYPE_FRACTION);
+      if (store) {
+        ((gint *) f)[0] = gst_value_get_fraction_numerator (value);
+        ((gint *) f)[1] = gst_value_get_fraction_denominator (value);
+      } else {
+        gst_value_set_fraction (value, ((gint *) f)[0], ((gint *) f)[1]);
+      }
+      break;
+  }
+#undef COPY
 }
 
 void
@@ -247,106 +324,55 @@ gst_mesh_field_set_property (GObject * object, guint prop_id,
     return;
   }
   GST_OBJECT_LOCK (object);
-  switch (G_TYPE_FUNDAMENTAL (G_VALUE_TYPE (value))) {
-    case G_TYPE_BOOLEAN:
-      *(gboolean *) f = g_value_get_boolean (value);
-      break;
-    case G_TYPE_INT:
-      *(gint *) f = g_value_get_int (value);
-      break;
-    case G_TYPE_UINT:
-      *(guint *) f = g_value_get_uint (value);
-      break;
-    case G_TYPE_UINT64:
-      *(guint64 *) f = g_value_get_uint64 (value);
-      break;
-    case G_TYPE_FLOAT:
-      *(gfloat *) f = g_value_get_float (value);
-      break;
-    case G_TYPE_DOUBLE:
-      *(gdouble *) f = g_value_get_double (value);
-      break;
-    case G_TYPE_ENUM:
-      *(gint *) f = g_value_get_enum (value);
-      break;
-    case G_TYPE_STRING:
-      g_free (*(gchar **) f);
-      *(gchar **) f = g_value_dup_string (value);
-      break;
-    default:
-      g_assert_not_reached ();
-  }
+  field_copy (f, (GValue *) value, TRUE);
   GST_OBJECT_UNLOCK (object);
+}
+
+static GstStructure *
+counters_structure (GObject * object, const FieldTable * t)
+{
+  GstStructure *s = gst_structure_new_empty (t->counters_name);
+  const GstMeshCounter *c;
+
+  GST_OBJECT_LOCK (object);
+  for (c = t->counters; c->name; c++)
+    gst_structure_set (s, c->name, G_TYPE_UINT64,
+        G_STRUCT_MEMBER (guint64, object, c->offset), NULL);
+  GST_OBJECT_UNLOCK (object);
+  return s;
 }
 
 void
 gst_mesh_field_get_property (GObject * object, guint prop_id,
     GValue * value, GParamSpec * pspec)
 {
-  gpointer f = field_of (object, prop_id, pspec);
+  const FieldTable *t = field_table (pspec->owner_type);
+  gpointer f;
 
+  if (t && t->counters && prop_id == t->counters_prop) {
+    g_value_take_boxed (value, counters_structure (object, t));
+    return;
+  }
+  f = field_of (object, prop_id, pspec);
   if (f == NULL) {
     G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
     return;
   }
   GST_OBJECT_LOCK (object);
-  switch (G_TYPE_FUNDAMENTAL (G_VALUE_TYPE (value))) {
-    case G_TYPE_BOOLEAN:
-      g_value_set_boolean (value, *(gboolean *) f);
-      break;
-    case G_TYPE_INT:
-      g_value_set_int (value, *(gint *) f);
-      break;
-    case G_TYPE_UINT:
-      g_value_set_uint (value, *(guint *) f);
-      break;
-    case G_TYPE_UINT64:
-      g_value_set_uint64 (value, *(guint64 *) f);
-      break;
-    case G_TYPE_FLOAT:
-      g_value_set_float (value, *(gfloat *) f);
-      break;
-    case G_TYPE_DOUBLE:
-      g_value_set_double (value, *(gdouble *) f);
-      break;
-    case G_TYPE_ENUM:
-      g_value_set_enum (value, *(gint *) f);
-      break;
-    case G_TYPE_STRING:
-      g_value_set_string (value, *(gchar **) f);
-      break;
-    default:
-      g_assert_not_reached ();
-  }
+  field_copy (f, value, FALSE);
   GST_OBJECT_UNLOCK (object);
-}
-
-/* ---- counters ---- */
-
-GstStructure *
-gst_mesh_counters_structure (GstObject * object, const gchar * name,
-    const GstMeshCounter * counters, guint n)
-{
-  GstStructure *s = gst_structure_new_empty (name);
-  guint i;
-
-  GST_OBJECT_LOCK (object);
-  for (i = 0; i < n; i++)
-    gst_structure_set (s, counters[i].name, G_TYPE_UINT64,
-        G_STRUCT_MEMBER (guint64, object, counters[i].offset), NULL);
-  GST_OBJECT_UNLOCK (object);
-  return s;
 }
 
 void
-gst_mesh_counters_reset (GstObject * object, const GstMeshCounter * counters,
-    guint n)
+gst_mesh_counters_reset (GstObject * object)
 {
-  guint i;
+  const FieldTable *t = field_table (G_OBJECT_TYPE (object));
+  const GstMeshCounter *c;
 
+  g_return_if_fail (t != NULL && t->counters != NULL);
   GST_OBJECT_LOCK (object);
-  for (i = 0; i < n; i++)
-    G_STRUCT_MEMBER (guint64, object, counters[i].offset) = 0;
+  for (c = t->counters; c->name; c++)
+    G_STRUCT_MEMBER (guint64, object, c->offset) = 0;
   GST_OBJECT_UNLOCK (object);
 }
 

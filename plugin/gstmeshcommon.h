@@ -85,7 +85,8 @@ guint32 gst_meshwave_header_ident (GstBuffer * header);
 
 /* A property that only stores a field of the instance, read and written
  * under the object lock; its GValue type says the field's C type (boolean,
- * int, uint, uint64, float, double, enum as gint, string as gchar *). */
+ * int, uint, uint64, float, double, enum as gint, string as gchar *, a
+ * fraction as two gints, numerator first). */
 typedef struct
 {
   guint prop_id;
@@ -109,13 +110,15 @@ typedef struct
   gsize offset;
 } GstMeshCounter;
 
-/* The counters as a structure called name, taken under the lock. */
-GstStructure *gst_mesh_counters_structure (GstObject * object,
-    const gchar * name, const GstMeshCounter * counters, guint n);
+/* Installs the read-only property "meshwave-stats" as prop_id: the
+ * counters (static storage, ended by { NULL }) in a structure called
+ * name. Needs gst_mesh_class_install_fields first (with the fields, or
+ * none); blurb describes the property. */
+void gst_mesh_class_install_counters (GObjectClass * klass, guint prop_id,
+    const gchar * name, const gchar * blurb, const GstMeshCounter * counters);
 
-/* Sets every counter to 0. */
-void gst_mesh_counters_reset (GstObject * object,
-    const GstMeshCounter * counters, guint n);
+/* Sets every counter of object to 0. */
+void gst_mesh_counters_reset (GstObject * object);
 
 /* Adds n to the counter at *counter, a field of object. */
 void gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n);

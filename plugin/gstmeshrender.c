@@ -354,6 +354,23 @@ struct _GstMeshRender
 };
 
 #define gst_mesh_render_parent_class parent_class
+static const GstMeshField fields[] = {
+  {PROP_WIDTH, G_STRUCT_OFFSET (GstMeshRender, width)},
+  {PROP_HEIGHT, G_STRUCT_OFFSET (GstMeshRender, height)},
+  {PROP_CAMERA, G_STRUCT_OFFSET (GstMeshRender, props.camera)},
+  {PROP_AZIMUTH, G_STRUCT_OFFSET (GstMeshRender, props.azimuth)},
+  {PROP_ELEVATION, G_STRUCT_OFFSET (GstMeshRender, props.elevation)},
+  {PROP_DISTANCE, G_STRUCT_OFFSET (GstMeshRender, props.distance)},
+  {PROP_FOV, G_STRUCT_OFFSET (GstMeshRender, props.fov)},
+  {PROP_WIREFRAME, G_STRUCT_OFFSET (GstMeshRender, props.wireframe)},
+  {PROP_BACKGROUND, G_STRUCT_OFFSET (GstMeshRender, props.background)},
+  {PROP_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.color)},
+  {PROP_WIRE_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.wire_color)},
+  {PROP_GRID, G_STRUCT_OFFSET (GstMeshRender, props.grid)},
+  {PROP_GRID_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.grid_color)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshRender, gst_mesh_render, GST_TYPE_BASE_TRANSFORM)
 GST_ELEMENT_REGISTER_DEFINE (meshrender, "meshrender", GST_RANK_NONE,
     GST_TYPE_MESH_RENDER)
@@ -1285,6 +1302,11 @@ gst_mesh_render_set_property (GObject * object, guint prop_id,
   GstMeshRender *self = GST_MESH_RENDER (object);
   gboolean resize = FALSE;
 
+  if (prop_id != PROP_WIDTH && prop_id != PROP_HEIGHT
+      && prop_id != PROP_VIEW_BOX) {
+    gst_mesh_field_set_property (object, prop_id, value, pspec);
+    return;
+  }
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
     case PROP_WIDTH:
@@ -1294,39 +1316,6 @@ gst_mesh_render_set_property (GObject * object, guint prop_id,
     case PROP_HEIGHT:
       resize = self->height != g_value_get_int (value);
       self->height = g_value_get_int (value);
-      break;
-    case PROP_CAMERA:
-      self->props.camera = g_value_get_enum (value);
-      break;
-    case PROP_AZIMUTH:
-      self->props.azimuth = g_value_get_double (value);
-      break;
-    case PROP_ELEVATION:
-      self->props.elevation = g_value_get_double (value);
-      break;
-    case PROP_DISTANCE:
-      self->props.distance = g_value_get_double (value);
-      break;
-    case PROP_FOV:
-      self->props.fov = g_value_get_double (value);
-      break;
-    case PROP_WIREFRAME:
-      self->props.wireframe = g_value_get_boolean (value);
-      break;
-    case PROP_BACKGROUND:
-      self->props.background = g_value_get_uint (value);
-      break;
-    case PROP_COLOR:
-      self->props.color = g_value_get_uint (value);
-      break;
-    case PROP_WIRE_COLOR:
-      self->props.wire_color = g_value_get_uint (value);
-      break;
-    case PROP_GRID:
-      self->props.grid = g_value_get_enum (value);
-      break;
-    case PROP_GRID_COLOR:
-      self->props.grid_color = g_value_get_uint (value);
       break;
     case PROP_VIEW_BOX:{
       guint n = gst_value_array_get_size (value), k;
@@ -1346,7 +1335,6 @@ gst_mesh_render_set_property (GObject * object, guint prop_id,
       break;
     }
     default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
   }
   GST_OBJECT_UNLOCK (self);
@@ -1360,64 +1348,20 @@ gst_mesh_render_get_property (GObject * object, guint prop_id,
     GValue * value, GParamSpec * pspec)
 {
   GstMeshRender *self = GST_MESH_RENDER (object);
+  guint k;
 
+  if (prop_id != PROP_VIEW_BOX) {
+    gst_mesh_field_get_property (object, prop_id, value, pspec);
+    return;
+  }
   GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_WIDTH:
-      g_value_set_int (value, self->width);
-      break;
-    case PROP_HEIGHT:
-      g_value_set_int (value, self->height);
-      break;
-    case PROP_CAMERA:
-      g_value_set_enum (value, self->props.camera);
-      break;
-    case PROP_AZIMUTH:
-      g_value_set_double (value, self->props.azimuth);
-      break;
-    case PROP_ELEVATION:
-      g_value_set_double (value, self->props.elevation);
-      break;
-    case PROP_DISTANCE:
-      g_value_set_double (value, self->props.distance);
-      break;
-    case PROP_FOV:
-      g_value_set_double (value, self->props.fov);
-      break;
-    case PROP_WIREFRAME:
-      g_value_set_boolean (value, self->props.wireframe);
-      break;
-    case PROP_BACKGROUND:
-      g_value_set_uint (value, self->props.background);
-      break;
-    case PROP_COLOR:
-      g_value_set_uint (value, self->props.color);
-      break;
-    case PROP_WIRE_COLOR:
-      g_value_set_uint (value, self->props.wire_color);
-      break;
-    case PROP_GRID:
-      g_value_set_enum (value, self->props.grid);
-      break;
-    case PROP_GRID_COLOR:
-      g_value_set_uint (value, self->props.grid_color);
-      break;
-    case PROP_VIEW_BOX:{
-      guint k;
+  for (k = 0; self->props.have_view_box && k < 6; k++) {
+    GValue v = G_VALUE_INIT;
 
-      for (k = 0; self->props.have_view_box && k < 6; k++) {
-        GValue v = G_VALUE_INIT;
-
-        g_value_init (&v, G_TYPE_DOUBLE);
-        g_value_set_double (&v, self->props.view_box[k]);
-        gst_value_array_append_value (value, &v);
-        g_value_unset (&v);
-      }
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
+    g_value_init (&v, G_TYPE_DOUBLE);
+    g_value_set_double (&v, self->props.view_box[k]);
+    gst_value_array_append_value (value, &v);
+    g_value_unset (&v);
   }
   GST_OBJECT_UNLOCK (self);
 }
@@ -1446,6 +1390,7 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_mesh_render_debug, "meshrender", 0,
       "OSMesa mesh renderer");
 
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->set_property = gst_mesh_render_set_property;
   gobject_class->get_property = gst_mesh_render_get_property;
   gobject_class->finalize = gst_mesh_render_finalize;

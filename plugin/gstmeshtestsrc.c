@@ -132,6 +132,12 @@ struct _GstMeshTestSrc
   gfloat *scratch;              /* 3 * num_vertices */
 };
 
+static const GstMeshField fields[] = {
+  {PROP_PATTERN, G_STRUCT_OFFSET (GstMeshTestSrc, pattern)},
+  {PROP_RESOLUTION, G_STRUCT_OFFSET (GstMeshTestSrc, resolution)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshTestSrc, gst_mesh_test_src, GST_TYPE_PUSH_SRC)
 GST_ELEMENT_REGISTER_DEFINE (meshtestsrc, "meshtestsrc", GST_RANK_NONE,
     GST_TYPE_MESH_TEST_SRC)
@@ -573,52 +579,25 @@ gst_mesh_test_src_set_property (GObject * object, guint prop_id,
 {
   GstMeshTestSrc *src = GST_MESH_TEST_SRC (object);
 
-  switch (prop_id) {
-    case PROP_PATTERN:
-      GST_OBJECT_LOCK (src);
-      src->pattern = g_value_get_enum (value);
-      src->counts_known = FALSE;
-      GST_OBJECT_UNLOCK (src);
-      break;
-    case PROP_RESOLUTION:
-      GST_OBJECT_LOCK (src);
-      src->resolution = g_value_get_uint (value);
-      src->counts_known = FALSE;
-      GST_OBJECT_UNLOCK (src);
-      break;
-    case PROP_IS_LIVE:
-      gst_base_src_set_live (GST_BASE_SRC (src), g_value_get_boolean (value));
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
+  if (prop_id == PROP_IS_LIVE) {
+    gst_base_src_set_live (GST_BASE_SRC (src), g_value_get_boolean (value));
+    return;
   }
+  gst_mesh_field_set_property (object, prop_id, value, pspec);
+  /* The pattern and resolution make the counts. */
+  GST_OBJECT_LOCK (src);
+  src->counts_known = FALSE;
+  GST_OBJECT_UNLOCK (src);
 }
 
 static void
 gst_mesh_test_src_get_property (GObject * object, guint prop_id,
     GValue * value, GParamSpec * pspec)
 {
-  GstMeshTestSrc *src = GST_MESH_TEST_SRC (object);
-
-  switch (prop_id) {
-    case PROP_PATTERN:
-      GST_OBJECT_LOCK (src);
-      g_value_set_enum (value, src->pattern);
-      GST_OBJECT_UNLOCK (src);
-      break;
-    case PROP_RESOLUTION:
-      GST_OBJECT_LOCK (src);
-      g_value_set_uint (value, src->resolution);
-      GST_OBJECT_UNLOCK (src);
-      break;
-    case PROP_IS_LIVE:
-      g_value_set_boolean (value, gst_base_src_is_live (GST_BASE_SRC (src)));
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
+  if (prop_id == PROP_IS_LIVE)
+    g_value_set_boolean (value, gst_base_src_is_live (GST_BASE_SRC (object)));
+  else
+    gst_mesh_field_get_property (object, prop_id, value, pspec);
 }
 
 static void
@@ -641,6 +620,7 @@ gst_mesh_test_src_class_init (GstMeshTestSrcClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_mesh_test_src_debug, "meshtestsrc", 0,
       "meshwave test source");
 
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->set_property = gst_mesh_test_src_set_property;
   gobject_class->get_property = gst_mesh_test_src_get_property;
   gobject_class->finalize = gst_mesh_test_src_finalize;

@@ -179,6 +179,12 @@ struct _GstMeshwaveDec
   GstFlowReturn task_ret;
 };
 
+static const GstMeshField fields[] = {
+  {PROP_STRATEGY, G_STRUCT_OFFSET (GstMeshwaveDec, strategy)},
+  {PROP_MAX_MEMORY, G_STRUCT_OFFSET (GstMeshwaveDec, max_memory)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshwaveDec, gst_meshwave_dec, GST_TYPE_ELEMENT)
 GST_ELEMENT_REGISTER_DEFINE (meshwavedec, "meshwavedec", GST_RANK_PRIMARY,
     GST_TYPE_MESHWAVE_DEC)
@@ -1121,48 +1127,6 @@ gst_meshwave_dec_change_state (GstElement * element,
 }
 
 static void
-gst_meshwave_dec_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveDec *self = GST_MESHWAVE_DEC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_STRATEGY:
-      self->strategy = g_value_get_enum (value);
-      break;
-    case PROP_MAX_MEMORY:
-      self->max_memory = g_value_get_uint64 (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_meshwave_dec_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveDec *self = GST_MESHWAVE_DEC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_STRATEGY:
-      g_value_set_enum (value, self->strategy);
-      break;
-    case PROP_MAX_MEMORY:
-      g_value_set_uint64 (value, self->max_memory);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
 gst_meshwave_dec_finalize (GObject * object)
 {
   GstMeshwaveDec *self = GST_MESHWAVE_DEC (object);
@@ -1182,8 +1146,7 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_meshwave_dec_debug, "meshwavedec", 0,
       "meshwave decoder");
 
-  gobject_class->set_property = gst_meshwave_dec_set_property;
-  gobject_class->get_property = gst_meshwave_dec_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_meshwave_dec_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_meshwave_dec_change_state);

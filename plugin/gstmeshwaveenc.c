@@ -257,6 +257,23 @@ struct _GstMeshwaveEnc
   gfloat *scratch;              /* aligned copy of a frame */
 };
 
+static const GstMeshField fields[] = {
+  {PROP_RMSE, G_STRUCT_OFFSET (GstMeshwaveEnc, rmse)},
+  {PROP_BPFV, G_STRUCT_OFFSET (GstMeshwaveEnc, bpfv)},
+  {PROP_PROFILE, G_STRUCT_OFFSET (GstMeshwaveEnc, profile)},
+  {PROP_PREFILTER, G_STRUCT_OFFSET (GstMeshwaveEnc, prefilter)},
+  {PROP_TOLERANCE, G_STRUCT_OFFSET (GstMeshwaveEnc, tolerance)},
+  {PROP_KEEP, G_STRUCT_OFFSET (GstMeshwaveEnc, keep)},
+  {PROP_STEP, G_STRUCT_OFFSET (GstMeshwaveEnc, step)},
+  {PROP_ORDER, G_STRUCT_OFFSET (GstMeshwaveEnc, order)},
+  {PROP_SEGMENT, G_STRUCT_OFFSET (GstMeshwaveEnc, segment)},
+  {PROP_PACKET_SIZE, G_STRUCT_OFFSET (GstMeshwaveEnc, packet_size)},
+  {PROP_EFFORT, G_STRUCT_OFFSET (GstMeshwaveEnc, effort)},
+  {PROP_LEVELS, G_STRUCT_OFFSET (GstMeshwaveEnc, levels)},
+  {PROP_UNIFORM_STEPS, G_STRUCT_OFFSET (GstMeshwaveEnc, uniform_steps)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshwaveEnc, gst_meshwave_enc, GST_TYPE_ELEMENT)
 GST_ELEMENT_REGISTER_DEFINE (meshwaveenc, "meshwaveenc", GST_RANK_NONE,
     GST_TYPE_MESHWAVE_ENC)
@@ -809,114 +826,6 @@ gst_meshwave_enc_change_state (GstElement * element,
 }
 
 static void
-gst_meshwave_enc_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveEnc *self = GST_MESHWAVE_ENC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_RMSE:
-      self->rmse = g_value_get_double (value);
-      break;
-    case PROP_BPFV:
-      self->bpfv = g_value_get_double (value);
-      break;
-    case PROP_PROFILE:
-      self->profile = g_value_get_enum (value);
-      break;
-    case PROP_PREFILTER:
-      self->prefilter = g_value_get_enum (value);
-      break;
-    case PROP_TOLERANCE:
-      self->tolerance = g_value_get_double (value);
-      break;
-    case PROP_KEEP:
-      self->keep = g_value_get_double (value);
-      break;
-    case PROP_STEP:
-      self->step = g_value_get_double (value);
-      break;
-    case PROP_ORDER:
-      self->order = g_value_get_enum (value);
-      break;
-    case PROP_SEGMENT:
-      self->segment = g_value_get_uint (value);
-      break;
-    case PROP_PACKET_SIZE:
-      self->packet_size = g_value_get_uint (value);
-      break;
-    case PROP_EFFORT:
-      self->effort = g_value_get_uint (value);
-      break;
-    case PROP_LEVELS:
-      self->levels = g_value_get_uint (value);
-      break;
-    case PROP_UNIFORM_STEPS:
-      self->uniform_steps = g_value_get_boolean (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_meshwave_enc_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveEnc *self = GST_MESHWAVE_ENC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_RMSE:
-      g_value_set_double (value, self->rmse);
-      break;
-    case PROP_BPFV:
-      g_value_set_double (value, self->bpfv);
-      break;
-    case PROP_PROFILE:
-      g_value_set_enum (value, self->profile);
-      break;
-    case PROP_PREFILTER:
-      g_value_set_enum (value, self->prefilter);
-      break;
-    case PROP_TOLERANCE:
-      g_value_set_double (value, self->tolerance);
-      break;
-    case PROP_KEEP:
-      g_value_set_double (value, self->keep);
-      break;
-    case PROP_STEP:
-      g_value_set_double (value, self->step);
-      break;
-    case PROP_ORDER:
-      g_value_set_enum (value, self->order);
-      break;
-    case PROP_SEGMENT:
-      g_value_set_uint (value, self->segment);
-      break;
-    case PROP_PACKET_SIZE:
-      g_value_set_uint (value, self->packet_size);
-      break;
-    case PROP_EFFORT:
-      g_value_set_uint (value, self->effort);
-      break;
-    case PROP_LEVELS:
-      g_value_set_uint (value, self->levels);
-      break;
-    case PROP_UNIFORM_STEPS:
-      g_value_set_boolean (value, self->uniform_steps);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
 gst_meshwave_enc_finalize (GObject * object)
 {
   GstMeshwaveEnc *self = GST_MESHWAVE_ENC (object);
@@ -938,8 +847,7 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_meshwave_enc_debug, "meshwaveenc", 0,
       "meshwave encoder");
 
-  gobject_class->set_property = gst_meshwave_enc_set_property;
-  gobject_class->get_property = gst_meshwave_enc_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_meshwave_enc_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_meshwave_enc_change_state);

@@ -74,6 +74,11 @@ struct _GstObjParse
   guint32 seqnum;
 };
 
+static const GstMeshField fields[] = {
+  {PROP_FRAMERATE, G_STRUCT_OFFSET (GstObjParse, prop_fps_n)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstObjParse, gst_obj_parse, GST_TYPE_ELEMENT)
 GST_ELEMENT_REGISTER_DEFINE (objparse, "objparse", GST_RANK_NONE,
     GST_TYPE_OBJ_PARSE)
@@ -357,43 +362,6 @@ gst_obj_parse_change_state (GstElement * element, GstStateChange transition)
 }
 
 static void
-gst_obj_parse_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstObjParse *self = GST_OBJ_PARSE (object);
-
-  switch (prop_id) {
-    case PROP_FRAMERATE:
-      GST_OBJECT_LOCK (self);
-      self->prop_fps_n = gst_value_get_fraction_numerator (value);
-      self->prop_fps_d = gst_value_get_fraction_denominator (value);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-}
-
-static void
-gst_obj_parse_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstObjParse *self = GST_OBJ_PARSE (object);
-
-  switch (prop_id) {
-    case PROP_FRAMERATE:
-      GST_OBJECT_LOCK (self);
-      gst_value_set_fraction (value, self->prop_fps_n, self->prop_fps_d);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-}
-
-static void
 gst_obj_parse_finalize (GObject * object)
 {
   GstObjParse *self = GST_OBJ_PARSE (object);
@@ -411,8 +379,7 @@ gst_obj_parse_class_init (GstObjParseClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_obj_parse_debug, "objparse", 0,
       "OBJ sequence parser");
 
-  gobject_class->set_property = gst_obj_parse_set_property;
-  gobject_class->get_property = gst_obj_parse_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_obj_parse_finalize;
 
   /**

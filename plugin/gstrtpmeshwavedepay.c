@@ -17,17 +17,20 @@
  * rate) come from that header. Every RTP packet names its header by a
  * 24-bit identifier. When packets arrive for a header the depayloader does
  * not hold (a receiver that joined late, a header that was lost, a new
- * stream), they wait for it (up to 1024 packets, the oldest go first) and, with #GstRtpMeshwaveDepay:request-header, an upstream
+ * stream), they wait for it (up to 1024 packets, the oldest go first)
+ * and, with #GstRtpMeshwaveDepay:request-header, an upstream
  * force-key-unit event asks for the header, at most once every
  * #GstRtpMeshwaveDepay:request-interval. When it comes, it goes out first,
- * then the packets that waited for it.
- *
- * What a sender can make the element hold, the packet being rebuilt and
- * the packets waiting for their header together, is bounded by
- * #GstRtpMeshwaveDepay:max-reassembly-bytes (4 MiB by default); memory is
- * given back as soon as a packet is complete or dropped. rtpmeshwavepay answers it by
+ * then the packets that waited for it. rtpmeshwavepay answers it by
  * sending the header again; through rtpbin, with `rtcp-fb-nack-pli` in the
  * caps, the request crosses the network as an RTCP PLI.
+ *
+ * What one sender can make the element hold, the packet being rebuilt
+ * from fragments and the packets waiting for their header together, is
+ * bounded by #GstRtpMeshwaveDepay:max-reassembly-bytes (4 MiB by default):
+ * over it the oldest waiting packets go first, then the packet being
+ * rebuilt. The memory is given back as soon as a packet is complete or
+ * dropped.
  *
  * ## Example pipeline
  * |[
@@ -63,8 +66,8 @@ GST_DEBUG_CATEGORY_STATIC (gst_rtp_meshwave_depay_debug);
 
 #define DEFAULT_REQUEST_HEADER TRUE
 #define DEFAULT_REQUEST_INTERVAL (500 * GST_MSECOND)
-/* What one sender can make us hold: a header of a mesh of about a million
- * triangles fits, and a hostile sender pins no more than this. */
+/* What one sender can make us hold: the header of a mesh of about 900,000
+ * triangles fits (doc/rtp.md §5), and a hostile sender pins no more. */
 #define DEFAULT_MAX_REASSEMBLY_BYTES (4u << 20)
 #define MIN_MAX_REASSEMBLY_BYTES (64u << 10)
 
@@ -136,6 +139,7 @@ static const GstMeshCounter counters[] = {
   COUNTER ("header-requests", requests),
   COUNTER ("over-limit", over_limit),
   COUNTER ("held-bytes", held_now),
+  {NULL}
 };
 #undef COUNTER
 
@@ -563,26 +567,13 @@ gst_rtp_meshwave_depay_change_state (GstElement * element,
 
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     clear_state (self);
-    gst_mesh_counters_reset (GST_OBJECT (self), counters,
-        G_N_ELEMENTS (counters));
+    gst_mesh_counters_reset (GST_OBJECT (self));
   }
   ret = GST_ELEMENT_CLASS (gst_rtp_meshwave_depay_parent_class)->change_state
       (element, transition);
   if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
     clear_state (self);
   return ret;
-}
-
-static void
-gst_rtp_meshwave_depay_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  if (prop_id == PROP_STATS)
-    g_value_take_boxed (value, gst_mesh_counters_structure (GST_OBJECT
-            (object), "application/x-rtp-meshwave-depay-stats", counters,
-            G_N_ELEMENTS (counters)));
-  else
-    gst_mesh_field_get_property (object, prop_id, value, pspec);
 }
 
 static void
@@ -607,7 +598,6 @@ gst_rtp_meshwave_depay_class_init (GstRtpMeshwaveDepayClass * klass)
       0, "meshwave RTP depayloader");
 
   gst_mesh_class_install_fields (gobject_class, fields);
-  gobject_class->get_property = gst_rtp_meshwave_depay_get_property;
   gobject_class->finalize = gst_rtp_meshwave_depay_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_rtp_meshwave_depay_change_state);
@@ -670,9 +660,8 @@ gst_rtp_meshwave_depay_class_init (GstRtpMeshwaveDepayClass * klass)
    * #GstRtpMeshwaveDepay:max-reassembly-bytes); and held-bytes, the bytes
    * held now. (GstRTPBaseDepayload has its own "stats".)
    */
-  g_object_class_install_property (gobject_class, PROP_STATS,
-      g_param_spec_boxed ("meshwave-stats", "meshwave statistics",
-          "Depayloader counters", GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  gst_mesh_class_install_counters (gobject_class, PROP_STATS,
+      "application/x-rtp-meshwave-depay-stats", "Depayloader counters", counters);
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

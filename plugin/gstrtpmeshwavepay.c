@@ -111,6 +111,7 @@ static const GstMeshCounter counters[] = {
   COUNTER ("header-repeats", header_repeats),
   COUNTER ("header-requests", header_requests),
   COUNTER ("dropped", dropped),
+  {NULL}
 };
 #undef COUNTER
 
@@ -433,8 +434,7 @@ gst_rtp_meshwave_pay_change_state (GstElement * element,
     GST_OBJECT_LOCK (self);
     self->force_header = FALSE;
     GST_OBJECT_UNLOCK (self);
-    gst_mesh_counters_reset (GST_OBJECT (self), counters,
-        G_N_ELEMENTS (counters));
+    gst_mesh_counters_reset (GST_OBJECT (self));
   }
   ret = GST_ELEMENT_CLASS (gst_rtp_meshwave_pay_parent_class)->change_state
       (element, transition);
@@ -443,18 +443,6 @@ gst_rtp_meshwave_pay_change_state (GstElement * element,
     g_clear_pointer (&self->caps_config, g_free);
   }
   return ret;
-}
-
-static void
-gst_rtp_meshwave_pay_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  if (prop_id == PROP_STATS)
-    g_value_take_boxed (value, gst_mesh_counters_structure (GST_OBJECT
-            (object), "application/x-rtp-meshwave-pay-stats", counters,
-            G_N_ELEMENTS (counters)));
-  else
-    gst_mesh_field_get_property (object, prop_id, value, pspec);
 }
 
 static void
@@ -478,7 +466,6 @@ gst_rtp_meshwave_pay_class_init (GstRtpMeshwavePayClass * klass)
       "meshwave RTP payloader");
 
   gst_mesh_class_install_fields (gobject_class, fields);
-  gobject_class->get_property = gst_rtp_meshwave_pay_get_property;
   gobject_class->finalize = gst_rtp_meshwave_pay_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_rtp_meshwave_pay_change_state);
@@ -522,9 +509,8 @@ gst_rtp_meshwave_pay_class_init (GstRtpMeshwavePayClass * klass)
    * (force-key-unit events) and dropped. (GstRTPBasePayload has its own
    * "stats".)
    */
-  g_object_class_install_property (gobject_class, PROP_STATS,
-      g_param_spec_boxed ("meshwave-stats", "meshwave statistics",
-          "Payloader counters", GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  gst_mesh_class_install_counters (gobject_class, PROP_STATS,
+      "application/x-rtp-meshwave-pay-stats", "Payloader counters", counters);
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

@@ -159,18 +159,8 @@ gst_rtp_meshwave_reasm_push (GstRtpMeshwaveReasm * r, const guint8 * payload,
     }
     r->ident = ph.ident;
     r->type = ph.type;
-    if (!append (r, body, n)) {
-      drop_over_limit (r, res);
-      return;
-    }
-    if (ph.frag == GST_RTP_MESHWAVE_FRAG_NONE)
-      take_packet (r, res);
-    else
-      r->in_packet = TRUE;
-    return;
-  }
-
-  if (!r->in_packet || ph.ident != r->ident || ph.type != r->type
+    r->in_packet = TRUE;
+  } else if (!r->in_packet || ph.ident != r->ident || ph.type != r->type
       || ph.offset != r->len || r->len + n > MW_RECORD_MAX_PAYLOAD) {
     /* The start or a piece of this packet is missing: skip the rest of it,
      * counted once. */
@@ -183,11 +173,13 @@ gst_rtp_meshwave_reasm_push (GstRtpMeshwaveReasm * r, const guint8 * payload,
     res->ident = ph.ident;
     return;
   }
+
   if (!append (r, body, n)) {
     drop_over_limit (r, res);
     return;
   }
-  if (ph.frag == GST_RTP_MESHWAVE_FRAG_END)
+  if (ph.frag == GST_RTP_MESHWAVE_FRAG_NONE
+      || ph.frag == GST_RTP_MESHWAVE_FRAG_END)
     take_packet (r, res);
 }
 
