@@ -559,7 +559,9 @@ static void
 box_add_cloth_scene (MeshBox * b)
 {
   const double lo[3] = { -MW_CLOTH_CYL_RADIUS, 0.0, -MW_CLOTH_CYL_RADIUS };
-  const double hi[3] = { MW_CLOTH_CYL_RADIUS, MW_CLOTH_CYL_TOP, MW_CLOTH_CYL_RADIUS };
+  const double hi[3] = { MW_CLOTH_CYL_RADIUS, MW_CLOTH_CYL_TOP,
+    MW_CLOTH_CYL_RADIUS
+  };
   int k;
 
   for (k = 0; k < 3; k++) {

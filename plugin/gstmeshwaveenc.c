@@ -514,7 +514,8 @@ gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
 
     pts = self->ts_base + gst_mesh_frame_time (fps_n, fps_d, pkt.first_frame);
     if (pkt.type == MW_PACKET_KEY || pkt.type == MW_PACKET_NODES)
-      end = self->ts_base + gst_mesh_frame_time (fps_n, fps_d, pkt.last_frame + 1);
+      end = self->ts_base + gst_mesh_frame_time (fps_n, fps_d,
+          pkt.last_frame + 1);
     else
       end = pts;
     GST_BUFFER_PTS (buf) = pts;

@@ -128,7 +128,8 @@ static const GstMeshField fields[] = {
   {0}
 };
 
-#define COUNTER(name, field) { name, G_STRUCT_OFFSET (GstRtpMeshwaveDepay, field) }
+#define COUNTER(name, field) \
+  { name, G_STRUCT_OFFSET (GstRtpMeshwaveDepay, field) }
 static const GstMeshCounter counters[] = {
   COUNTER ("rtp-packets", rtp_packets),
   COUNTER ("packets-out", packets_out),
@@ -661,7 +662,8 @@ gst_rtp_meshwave_depay_class_init (GstRtpMeshwaveDepayClass * klass)
    * held now. (GstRTPBaseDepayload has its own "stats".)
    */
   gst_mesh_class_install_counters (gobject_class, PROP_STATS,
-      "application/x-rtp-meshwave-depay-stats", "Depayloader counters", counters);
+      "application/x-rtp-meshwave-depay-stats", "Depayloader counters",
+      counters);
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

@@ -102,7 +102,8 @@ static const GstMeshField fields[] = {
   {0}
 };
 
-#define COUNTER(name, field) { name, G_STRUCT_OFFSET (GstRtpMeshwavePay, field) }
+#define COUNTER(name, field) \
+  { name, G_STRUCT_OFFSET (GstRtpMeshwavePay, field) }
 static const GstMeshCounter counters[] = {
   COUNTER ("packets-in", packets_in),
   COUNTER ("rtp-packets", rtp_packets),

@@ -57,7 +57,7 @@ typedef struct
 typedef struct
 {
   gboolean bad;                 /* malformed payload, dropped */
-  guint8 *packet;               /* a whole meshwave packet (g_free it), or NULL */
+  guint8 *packet;               /* a whole packet (g_free it), or NULL */
   gsize size;
   guint32 ident;                /* with packet or header_gap: the header's
                                  * identifier */

@@ -9,7 +9,8 @@
  * and commit the new files with the change that explains them.
  *
  * The input uses only additions and multiplications of small exact values,
- * no libm, so it is the same on every IEEE-754 machine.
+ * no libm, so it is the same on every IEEE-754 machine. The records' CRC is
+ * frozen too, by the standard check value.
  */
 #include <stdio.h>
 
@@ -152,6 +153,17 @@ static void golden_case(const char *name, const mw_encoder_settings *s, const mw
 /* Streams of an earlier format version, frozen when it was current (same
  * input and settings as today's cases): never regenerated, they must still
  * decode bit for bit. */
+/* CRC-32/ISO-HDLC of "123456789" is 0xCBF43926 (the catalogue's check
+ * value); records carry it, RTP names headers by it. */
+static void check_crc32(void)
+{
+    CHECK(mw_crc32((const uint8_t *)"123456789", 9) == 0xCBF43926u);
+    CHECK(mw_crc32(NULL, 0) == 0);
+    uint8_t rec[3 + MW_RECORD_OVERHEAD];
+    mw_record_write(rec, (const uint8_t *)"abc", 3);
+    CHECK(rec[9] == 0xC2 && rec[10] == 0x41 && rec[11] == 0x24 && rec[12] == 0x35);
+}
+
 static void old_version_case(const char *dir, const char *name, int version, const mw_anim *a)
 {
     char mwv[1024], frames[1024];
@@ -168,6 +180,7 @@ int main(void)
 {
     int update = getenv("MESHWAVE_UPDATE_GOLDEN") && *getenv("MESHWAVE_UPDATE_GOLDEN") == '1';
     mw_anim a;
+    check_crc32();
     make_input(&a);
     mw_encoder_settings s;
     mw_encoder_default_settings(&s);

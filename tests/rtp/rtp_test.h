@@ -168,6 +168,22 @@ pay_header_parse (GstBuffer * rtpbuf, PayHeader * h)
   return TRUE;
 }
 
+/* rtpmeshwavedepay in a harness, fed with caps (a new reference is
+ * taken), or without a header in them when NULL. */
+static inline GstHarness *
+depay_harness (GstCaps * caps)
+{
+  GstHarness *h = gst_harness_new ("rtpmeshwavedepay");
+
+  if (caps)
+    gst_harness_set_src_caps (h, gst_caps_ref (caps));
+  else
+    gst_harness_set_src_caps_str (h, "application/x-rtp, "
+        "media=(string)application, clock-rate=(int)90000, "
+        "encoding-name=(string)X-MESHWAVE, payload=(int)96");
+  return h;
+}
+
 /* ---- a seeded dropper: a probe that loses packets with probability p ---- */
 
 typedef struct

@@ -81,20 +81,6 @@ count_headers (GPtrArray * rtp)
   return n;
 }
 
-static GstHarness *
-depay_harness (GstCaps * caps)
-{
-  GstHarness *h = gst_harness_new ("rtpmeshwavedepay");
-
-  if (caps)
-    gst_harness_set_src_caps (h, gst_caps_ref (caps));
-  else
-    gst_harness_set_src_caps_str (h, "application/x-rtp, "
-        "media=(string)application, clock-rate=(int)90000, "
-        "encoding-name=(string)X-MESHWAVE, payload=(int)96");
-  return h;
-}
-
 static GPtrArray *
 depay_all (GstHarness * h, GPtrArray * rtp, gint skip)
 {

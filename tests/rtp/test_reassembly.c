@@ -91,7 +91,7 @@ push_fragmented (GstHarness * h, guint32 ident, guint type, gsize bytes,
 
 GST_START_TEST (test_hostile_sender_bounded)
 {
-  GstHarness *depay = gst_harness_new ("rtpmeshwavedepay");
+  GstHarness *depay = depay_harness (NULL);
   GstHarness *pay = gst_harness_new ("rtpmeshwavepay");
   gchar *caps = cloth_caps_string (&cloth);
   mw_decoder_settings ds;
@@ -101,9 +101,6 @@ GST_START_TEST (test_hostile_sender_bounded)
   guint64 frame;
   GstBuffer *b;
 
-  gst_harness_set_src_caps_str (depay, "application/x-rtp, "
-      "media=(string)application, clock-rate=(int)90000, "
-      "encoding-name=(string)X-MESHWAVE, payload=(int)96");
   g_object_get (depay->element, "max-reassembly-bytes", &bound, NULL);
   fail_unless (bound >= (1u << 20) && bound <= (16u << 20),
       "a default bound of %u bytes is not a few MiB", bound);
@@ -175,12 +172,9 @@ GST_END_TEST;
  * still gets through. */
 GST_START_TEST (test_bound_property)
 {
-  GstHarness *depay = gst_harness_new ("rtpmeshwavedepay");
+  GstHarness *depay = depay_harness (NULL);
   const guint bound = 256 << 10;
 
-  gst_harness_set_src_caps_str (depay, "application/x-rtp, "
-      "media=(string)application, clock-rate=(int)90000, "
-      "encoding-name=(string)X-MESHWAVE, payload=(int)96");
   g_object_set (depay->element, "max-reassembly-bytes", bound, NULL);
   push_fragmented (depay, HOSTILE_IDENT, MW_PACKET_KEY, 4 * bound, TRUE,
       bound);
