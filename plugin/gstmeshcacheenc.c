@@ -524,11 +524,7 @@ gst_mesh_cache_enc_set_caps (GstMeshCacheEnc * self, GstCaps * caps)
   gboolean ok;
 
   if (!gst_mesh_caps_parse (caps, &nv, &nt, &fps_n, &fps_d)) {
-    gchar *str = gst_caps_to_string (caps);
-
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION, (NULL),
-        ("unusable caps %s", str));
-    g_free (str);
+    gst_mesh_post_caps_error (GST_ELEMENT (self), caps);
     return FALSE;
   }
   if (self->configured) {

@@ -127,6 +127,16 @@ gst_mesh_caps_parse (const GstCaps * caps, guint * num_vertices,
   return TRUE;
 }
 
+void
+gst_mesh_post_caps_error (GstElement * element, const GstCaps * caps)
+{
+  gchar *str = gst_caps_to_string (caps);
+
+  GST_ELEMENT_ERROR (element, CORE, NEGOTIATION, (NULL),
+      ("unusable caps %s", str));
+  g_free (str);
+}
+
 GstCaps *
 gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles, gint fps_n,
     gint fps_d)

@@ -70,6 +70,9 @@ gboolean gst_mesh_topology_event_parse (GstEvent * event, guint * num_vertices,
 gboolean gst_mesh_caps_parse (const GstCaps * caps, guint * num_vertices,
     guint * num_triangles, gint * fps_n, gint * fps_d);
 
+/* Posts a NEGOTIATION error from element that names caps it cannot use. */
+void gst_mesh_post_caps_error (GstElement * element, const GstCaps * caps);
+
 /* Raw mesh caps with these counts and rate. */
 GstCaps *gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles,
     gint fps_n, gint fps_d);

@@ -265,11 +265,7 @@ gst_mesh_test_src_set_caps (GstBaseSrc * bsrc, GstCaps * caps)
   gboolean ok;
 
   if (!gst_mesh_caps_parse (caps, &nv, &nt, &fps_n, &fps_d) || fps_n <= 0) {
-    gchar *str = gst_caps_to_string (caps);
-
-    GST_ELEMENT_ERROR (src, CORE, NEGOTIATION, (NULL),
-        ("unusable caps %s", str));
-    g_free (str);
+    gst_mesh_post_caps_error (GST_ELEMENT (src), caps);
     return FALSE;
   }
 

@@ -680,11 +680,7 @@ gst_meshwave_enc_set_caps (GstMeshwaveEnc * self, GstCaps * caps)
   gint fps_n, fps_d, old_n, old_d;
 
   if (!gst_mesh_caps_parse (caps, &nv, &nt, &fps_n, &fps_d)) {
-    gchar *str = gst_caps_to_string (caps);
-
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION, (NULL),
-        ("unusable caps %s", str));
-    g_free (str);
+    gst_mesh_post_caps_error (GST_ELEMENT (self), caps);
     return FALSE;
   }
   if (self->have_caps && (nv != self->num_vertices
