@@ -1,4 +1,6 @@
-/* What the meshwave elements share: caps helpers and the topology event.
+/* What the meshwave elements share: caps helpers, the topology event, the
+ * RTP header ident, frame times and the rate fallback, and the tables that
+ * stand for set_property / get_property and for stats structures.
  *
  * The topology event is a GST_EVENT_CUSTOM_DOWNSTREAM_STICKY event whose
  * structure is named "meshwave-topology":

@@ -1,6 +1,8 @@
 /*
  * What the meshwave elements share: the media types and the way the
- * topology travels.
+ * topology travels, and small helpers each element would otherwise write
+ * again (frame times, the rate fallback, the RTP header ident, properties
+ * and counters kept in fields).
  *
  * Raw frames are model/x-raw-mesh: one buffer is one frame of 3 * vertices
  * float32 (x, y, z per vertex, little-endian). The topology (3 * triangles

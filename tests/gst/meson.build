@@ -9,7 +9,8 @@ gst_test_env = {
   'CK_DEFAULT_TIMEOUT' : '120',
 }
 
-gst_tests = ['meshtestsrc', 'meshcacheparse', 'objparse', 'meshcacheenc']
+gst_tests = ['meshtestsrc', 'meshcacheparse', 'objparse', 'meshcacheenc',
+             'properties']
 
 if gstcheck_dep.found()
   foreach name : gst_tests

@@ -1,0 +1,130 @@
+/* Every element's own read-write properties keep what is set: each is set
+ * to a value other than its default (the far end of its range, the other
+ * boolean, another enum value), then all are read back. The properties are stored
+ * through field tables (gstmeshcommon.c), where a wrong offset or type
+ * would show here. */
+#include <gst/gst.h>
+#include <gst/check/gstcheck.h>
+
+static const gchar *const elements[] = {
+  "meshtestsrc", "meshcacheparse", "objparse", "meshcacheenc", "meshwaveenc",
+  "meshwavedec", "meshwaveparse", "rtpmeshwavepay", "rtpmeshwavedepay",
+  "meshrender",
+};
+
+/* A value of pspec's type other than its default, in *v; FALSE when the
+ * type is not one to try. */
+static gboolean
+other_value (GParamSpec * pspec, GValue * v)
+{
+  GType t = G_PARAM_SPEC_VALUE_TYPE (pspec);
+
+  g_value_init (v, t);
+  if (G_IS_PARAM_SPEC_BOOLEAN (pspec)) {
+    g_value_set_boolean (v, !G_PARAM_SPEC_BOOLEAN (pspec)->default_value);
+  } else if (G_IS_PARAM_SPEC_INT (pspec)) {
+    GParamSpecInt *p = G_PARAM_SPEC_INT (pspec);
+    g_value_set_int (v, p->default_value == p->maximum ? p->minimum :
+        p->maximum);
+  } else if (G_IS_PARAM_SPEC_UINT (pspec)) {
+    GParamSpecUInt *p = G_PARAM_SPEC_UINT (pspec);
+    g_value_set_uint (v, p->default_value == p->maximum ? p->minimum :
+        p->maximum);
+  } else if (G_IS_PARAM_SPEC_UINT64 (pspec)) {
+    GParamSpecUInt64 *p = G_PARAM_SPEC_UINT64 (pspec);
+    g_value_set_uint64 (v, p->default_value == p->maximum ? p->minimum :
+        p->maximum);
+  } else if (G_IS_PARAM_SPEC_FLOAT (pspec)) {
+    GParamSpecFloat *p = G_PARAM_SPEC_FLOAT (pspec);
+    g_value_set_float (v, p->default_value == p->maximum ? p->minimum :
+        p->maximum);
+  } else if (G_IS_PARAM_SPEC_DOUBLE (pspec)) {
+    GParamSpecDouble *p = G_PARAM_SPEC_DOUBLE (pspec);
+    g_value_set_double (v, p->default_value == p->maximum ? p->minimum :
+        p->maximum);
+  } else if (G_IS_PARAM_SPEC_ENUM (pspec)) {
+    GParamSpecEnum *p = G_PARAM_SPEC_ENUM (pspec);
+    GEnumClass *k = p->enum_class;
+    guint i;
+
+    for (i = 0; i < k->n_values; i++)
+      if (k->values[i].value != p->default_value)
+        break;
+    if (i == k->n_values)
+      return FALSE;
+    g_value_set_enum (v, k->values[i].value);
+  } else if (G_IS_PARAM_SPEC_STRING (pspec)) {
+    g_value_set_string (v, "other.obj");
+  } else if (t == GST_TYPE_FRACTION) {
+    gst_value_set_fraction (v, 30000, 1001);
+  } else {
+    return FALSE;
+  }
+  return TRUE;
+}
+
+GST_START_TEST (test_properties_round_trip)
+{
+  guint e, tried = 0;
+
+  for (e = 0; e < G_N_ELEMENTS (elements); e++) {
+    GstElement *el = gst_element_factory_make (elements[e], NULL);
+    GParamSpec **specs;
+    GValue *set;
+    guint i, n;
+
+    if (el == NULL)             /* not built in this configuration */
+      continue;
+    specs = g_object_class_list_properties (G_OBJECT_GET_CLASS (el), &n);
+    set = g_new0 (GValue, n);
+    /* All are set before any is read, so that two properties sharing a
+     * field show. */
+    for (i = 0; i < n; i++) {
+      GParamSpec *p = specs[i];
+
+      if (p->owner_type != G_OBJECT_TYPE (el)
+          || (p->flags & G_PARAM_READWRITE) != G_PARAM_READWRITE
+          || !other_value (p, &set[i])) {
+        if (G_IS_VALUE (&set[i]))
+          g_value_unset (&set[i]);
+        continue;
+      }
+      g_object_set_property (G_OBJECT (el), p->name, &set[i]);
+    }
+    for (i = 0; i < n; i++) {
+      GValue got = G_VALUE_INIT;
+
+      if (!G_IS_VALUE (&set[i]))
+        continue;
+      g_value_init (&got, G_PARAM_SPEC_VALUE_TYPE (specs[i]));
+      g_object_get_property (G_OBJECT (el), specs[i]->name, &got);
+      fail_unless (gst_value_compare (&set[i], &got) == GST_VALUE_EQUAL,
+          "%s.%s: set %s, read back %s", elements[e], specs[i]->name,
+          gst_value_serialize (&set[i]), gst_value_serialize (&got));
+      g_value_unset (&set[i]);
+      g_value_unset (&got);
+      tried++;
+    }
+    g_free (set);
+    g_free (specs);
+    gst_object_unref (el);
+  }
+  /* meshtestsrc, meshcacheparse, objparse and meshcacheenc are always
+   * built, with eleven such properties between them. */
+  fail_unless (tried >= 11, "only %u properties tried", tried);
+}
+
+GST_END_TEST;
+
+static Suite *
+properties_suite (void)
+{
+  Suite *s = suite_create ("properties");
+  TCase *tc = tcase_create ("general");
+
+  tcase_add_test (tc, test_properties_round_trip);
+  suite_add_tcase (s, tc);
+  return s;
+}
+
+GST_CHECK_MAIN (properties);
