@@ -20,28 +20,23 @@ other_value (GParamSpec * pspec, GValue * v)
   GType t = G_PARAM_SPEC_VALUE_TYPE (pspec);
 
   g_value_init (v, t);
+  /* The far end of a numeric range from the default. */
+#define FAR_END(P, CAST, set) {                                         \
+    P *p = CAST (pspec);                                                \
+    set (v, p->default_value == p->maximum ? p->minimum : p->maximum);  \
+  }
   if (G_IS_PARAM_SPEC_BOOLEAN (pspec)) {
     g_value_set_boolean (v, !G_PARAM_SPEC_BOOLEAN (pspec)->default_value);
   } else if (G_IS_PARAM_SPEC_INT (pspec)) {
-    GParamSpecInt *p = G_PARAM_SPEC_INT (pspec);
-    g_value_set_int (v, p->default_value == p->maximum ? p->minimum :
-        p->maximum);
+    FAR_END (GParamSpecInt, G_PARAM_SPEC_INT, g_value_set_int);
   } else if (G_IS_PARAM_SPEC_UINT (pspec)) {
-    GParamSpecUInt *p = G_PARAM_SPEC_UINT (pspec);
-    g_value_set_uint (v, p->default_value == p->maximum ? p->minimum :
-        p->maximum);
+    FAR_END (GParamSpecUInt, G_PARAM_SPEC_UINT, g_value_set_uint);
   } else if (G_IS_PARAM_SPEC_UINT64 (pspec)) {
-    GParamSpecUInt64 *p = G_PARAM_SPEC_UINT64 (pspec);
-    g_value_set_uint64 (v, p->default_value == p->maximum ? p->minimum :
-        p->maximum);
+    FAR_END (GParamSpecUInt64, G_PARAM_SPEC_UINT64, g_value_set_uint64);
   } else if (G_IS_PARAM_SPEC_FLOAT (pspec)) {
-    GParamSpecFloat *p = G_PARAM_SPEC_FLOAT (pspec);
-    g_value_set_float (v, p->default_value == p->maximum ? p->minimum :
-        p->maximum);
+    FAR_END (GParamSpecFloat, G_PARAM_SPEC_FLOAT, g_value_set_float);
   } else if (G_IS_PARAM_SPEC_DOUBLE (pspec)) {
-    GParamSpecDouble *p = G_PARAM_SPEC_DOUBLE (pspec);
-    g_value_set_double (v, p->default_value == p->maximum ? p->minimum :
-        p->maximum);
+    FAR_END (GParamSpecDouble, G_PARAM_SPEC_DOUBLE, g_value_set_double);
   } else if (G_IS_PARAM_SPEC_ENUM (pspec)) {
     GParamSpecEnum *p = G_PARAM_SPEC_ENUM (pspec);
     GEnumClass *k = p->enum_class;
@@ -60,6 +55,7 @@ other_value (GParamSpec * pspec, GValue * v)
   } else {
     return FALSE;
   }
+#undef FAR_END
   return TRUE;
 }
 
