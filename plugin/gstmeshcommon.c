@@ -1,4 +1,6 @@
-/* What the meshwave elements share: caps helpers and the topology event.
+/* What the meshwave elements share: caps helpers, the topology event, the
+ * RTP header ident, frame times and the rate fallback, and the tables that
+ * stand for set_property / get_property and for stats structures.
  *
  * The topology event is a GST_EVENT_CUSTOM_DOWNSTREAM_STICKY event whose
  * structure is named "meshwave-topology":
@@ -16,6 +18,8 @@
 #endif
 
 #include <string.h>
+
+#include "meshwave/meshwave.h"
 
 #include "gstmeshcommon.h"
 
@@ -125,6 +129,16 @@ gst_mesh_caps_parse (const GstCaps * caps, guint * num_vertices,
   return TRUE;
 }
 
+void
+gst_mesh_post_caps_error (GstElement * element, const GstCaps * caps)
+{
+  gchar *str = gst_caps_to_string (caps);
+
+  GST_ELEMENT_ERROR (element, CORE, NEGOTIATION, (NULL),
+      ("unusable caps %s", str));
+  g_free (str);
+}
+
 GstCaps *
 gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles, gint fps_n,
     gint fps_d)
@@ -165,4 +179,219 @@ gst_meshwave_src_wants_mwv (GstPad * srcpad)
   if (peer)
     gst_caps_unref (peer);
   return mwv;
+}
+
+guint32
+gst_meshwave_header_ident (GstBuffer * header)
+{
+  GstMapInfo map;
+  guint32 crc;
+
+  if (!gst_buffer_map (header, &map, GST_MAP_READ))
+    return 0;
+  crc = mw_crc32 (map.data, map.size);
+  gst_buffer_unmap (header, &map);
+  return crc & 0xffffff;
+}
+
+void
+gst_mesh_rate_or_fallback (gint * fps_n, gint * fps_d)
+{
+  if (*fps_n > 0)
+    return;
+  *fps_n = GST_MESH_FALLBACK_FPS_N;
+  *fps_d = GST_MESH_FALLBACK_FPS_D;
+}
+
+GstClockTime
+gst_mesh_frame_time (gint fps_n, gint fps_d, guint64 frame)
+{
+  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
+}
+
+guint64
+gst_mesh_time_frames (gint fps_n, gint fps_d, GstClockTime duration)
+{
+  return gst_util_uint64_scale_round (duration, fps_n,
+      GST_SECOND * (guint64) fps_d);
+}
+
+/* ---- properties stored in fields, and counters ---- */
+
+/* What a class registered, on its GType. */
+typedef struct
+{
+  const GstMeshField *fields;
+  guint counters_prop;
+  const gchar *counters_name;
+  const GstMeshCounter *counters;
+} FieldTable;
+
+static GQuark
+field_table_quark (void)
+{
+  return g_quark_from_static_string ("gst-mesh-field-table");
+}
+
+static FieldTable *
+field_table (GType type)
+{
+  return g_type_get_qdata (type, field_table_quark ());
+}
+
+void
+gst_mesh_class_install_fields (GObjectClass * klass,
+    const GstMeshField * fields)
+{
+  /* One per class, for the life of the process, as the class itself. */
+  FieldTable *t = g_new0 (FieldTable, 1);
+
+  t->fields = fields;
+  g_type_set_qdata (G_OBJECT_CLASS_TYPE (klass), field_table_quark (), t);
+  klass->set_property = gst_mesh_field_set_property;
+  klass->get_property = gst_mesh_field_get_property;
+}
+
+void
+gst_mesh_class_install_counters (GObjectClass * klass, guint prop_id,
+    const gchar * name, const gchar * blurb, const GstMeshCounter * counters)
+{
+  FieldTable *t = field_table (G_OBJECT_CLASS_TYPE (klass));
+
+  g_return_if_fail (t != NULL);
+  t->counters_prop = prop_id;
+  t->counters_name = name;
+  t->counters = counters;
+  g_object_class_install_property (klass, prop_id,
+      g_param_spec_boxed ("meshwave-stats", "meshwave statistics", blurb,
+          GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+}
+
+/* The field behind pspec in object, or NULL: the table is the one of the
+ * class that installed the property. */
+static gpointer
+field_of (GObject * object, guint prop_id, GParamSpec * pspec)
+{
+  const FieldTable *t = field_table (pspec->owner_type);
+  const GstMeshField *f;
+
+  for (f = t ? t->fields : NULL; f && f->prop_id != 0; f++)
+    if (f->prop_id == prop_id)
+      return G_STRUCT_MEMBER_P (object, f->offset);
+  return NULL;
+}
+
+/* Copies between a field and a GValue of the field's type: into the field
+ * when store, else out of it. */
+static void
+field_copy (gpointer f, GValue * value, gboolean store)
+{
+#define COPY(ctype, get, set)                   \
+  if (store)                                    \
+    *(ctype *) f = get (value);                 \
+  else                                          \
+    set (value, *(ctype *) f);                  \
+  break
+
+  switch (G_TYPE_FUNDAMENTAL (G_VALUE_TYPE (value))) {
+    case G_TYPE_BOOLEAN:
+      COPY (gboolean, g_value_get_boolean, g_value_set_boolean);
+    case G_TYPE_INT:
+      COPY (gint, g_value_get_int, g_value_set_int);
+    case G_TYPE_UINT:
+      COPY (guint, g_value_get_uint, g_value_set_uint);
+    case G_TYPE_UINT64:
+      COPY (guint64, g_value_get_uint64, g_value_set_uint64);
+    case G_TYPE_FLOAT:
+      COPY (gfloat, g_value_get_float, g_value_set_float);
+    case G_TYPE_DOUBLE:
+      COPY (gdouble, g_value_get_double, g_value_set_double);
+    case G_TYPE_ENUM:
+      COPY (gint, g_value_get_enum, g_value_set_enum);
+    case G_TYPE_STRING:
+      if (store)
+        g_free (*(gchar **) f);
+      COPY (gchar *, g_value_dup_string, g_value_set_string);
+    default:
+      g_assert (G_VALUE_TYPE (value) == GST_TYPE_FRACTION);
+      if (store) {
+        ((gint *) f)[0] = gst_value_get_fraction_numerator (value);
+        ((gint *) f)[1] = gst_value_get_fraction_denominator (value);
+      } else {
+        gst_value_set_fraction (value, ((gint *) f)[0], ((gint *) f)[1]);
+      }
+      break;
+  }
+#undef COPY
+}
+
+void
+gst_mesh_field_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  gpointer f = field_of (object, prop_id, pspec);
+
+  if (f == NULL) {
+    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+    return;
+  }
+  GST_OBJECT_LOCK (object);
+  field_copy (f, (GValue *) value, TRUE);
+  GST_OBJECT_UNLOCK (object);
+}
+
+static GstStructure *
+counters_structure (GObject * object, const FieldTable * t)
+{
+  GstStructure *s = gst_structure_new_empty (t->counters_name);
+  const GstMeshCounter *c;
+
+  GST_OBJECT_LOCK (object);
+  for (c = t->counters; c->name; c++)
+    gst_structure_set (s, c->name, G_TYPE_UINT64,
+        G_STRUCT_MEMBER (guint64, object, c->offset), NULL);
+  GST_OBJECT_UNLOCK (object);
+  return s;
+}
+
+void
+gst_mesh_field_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec)
+{
+  const FieldTable *t = field_table (pspec->owner_type);
+  gpointer f;
+
+  if (t && t->counters && prop_id == t->counters_prop) {
+    g_value_take_boxed (value, counters_structure (object, t));
+    return;
+  }
+  f = field_of (object, prop_id, pspec);
+  if (f == NULL) {
+    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+    return;
+  }
+  GST_OBJECT_LOCK (object);
+  field_copy (f, value, FALSE);
+  GST_OBJECT_UNLOCK (object);
+}
+
+void
+gst_mesh_counters_reset (GstObject * object)
+{
+  const FieldTable *t = field_table (G_OBJECT_TYPE (object));
+  const GstMeshCounter *c;
+
+  g_return_if_fail (t != NULL && t->counters != NULL);
+  GST_OBJECT_LOCK (object);
+  for (c = t->counters; c->name; c++)
+    G_STRUCT_MEMBER (guint64, object, c->offset) = 0;
+  GST_OBJECT_UNLOCK (object);
+}
+
+void
+gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n)
+{
+  GST_OBJECT_LOCK (object);
+  *counter += n;
+  GST_OBJECT_UNLOCK (object);
 }

@@ -1,6 +1,8 @@
 /*
  * What the meshwave elements share: the media types and the way the
- * topology travels.
+ * topology travels, and small helpers each element would otherwise write
+ * again (frame times, the rate fallback, the RTP header ident, properties
+ * and counters kept in fields).
  *
  * Raw frames are model/x-raw-mesh: one buffer is one frame of 3 * vertices
  * float32 (x, y, z per vertex, little-endian). The topology (3 * triangles
@@ -43,6 +45,20 @@ G_BEGIN_DECLS
 
 #define GST_MESH_TOPOLOGY_EVENT_NAME "meshwave-topology"
 
+/* A frame rate of 0/1 (unknown or variable) stands for this one wherever a
+ * time must be computed or a stream header written. */
+#define GST_MESH_FALLBACK_FPS_N 25
+#define GST_MESH_FALLBACK_FPS_D 1
+
+/* Replaces a rate whose *fps_n is not positive by the fallback. */
+void gst_mesh_rate_or_fallback (gint * fps_n, gint * fps_d);
+
+/* The time of frame (counted from 0) at fps_n / fps_d; fps_n > 0. */
+GstClockTime gst_mesh_frame_time (gint fps_n, gint fps_d, guint64 frame);
+
+/* The frames that duration covers at fps_n / fps_d, rounded; fps_n > 0. */
+guint64 gst_mesh_time_frames (gint fps_n, gint fps_d, GstClockTime duration);
+
 /* A sticky event carrying the triangle list; triangles is copied. */
 GstEvent *gst_mesh_topology_event_new (guint num_vertices,
     const guint32 * triangles, guint num_triangles);
@@ -56,6 +72,9 @@ gboolean gst_mesh_topology_event_parse (GstEvent * event, guint * num_vertices,
 gboolean gst_mesh_caps_parse (const GstCaps * caps, guint * num_vertices,
     guint * num_triangles, gint * fps_n, gint * fps_d);
 
+/* Posts a NEGOTIATION error from element that names caps it cannot use. */
+void gst_mesh_post_caps_error (GstElement * element, const GstCaps * caps);
+
 /* Raw mesh caps with these counts and rate. */
 GstCaps *gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles,
     gint fps_n, gint fps_d);
@@ -64,6 +83,50 @@ GstCaps *gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles,
  * "mwv" when downstream takes anything (a file) or asks for it, FALSE for
  * "packet" when it asks for that or does not say. */
 gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
+
+/* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
+ * bits of its CRC-32. */
+guint32 gst_meshwave_header_ident (GstBuffer * header);
+
+/* A property that only stores a field of the instance, read and written
+ * under the object lock; its GValue type says the field's C type (boolean,
+ * int, uint, uint64, float, double, enum as gint, string as gchar *, a
+ * fraction as two gints, numerator first). */
+typedef struct
+{
+  guint prop_id;
+  gsize offset;
+} GstMeshField;
+
+/* Makes klass's set_property and get_property serve fields (static
+ * storage, ended by { 0 }). An element with other properties sets its own
+ * functions after this and calls the two below for the rest. */
+void gst_mesh_class_install_fields (GObjectClass * klass,
+    const GstMeshField * fields);
+void gst_mesh_field_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+void gst_mesh_field_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+
+/* A guint64 counter of the instance, kept under the object lock. */
+typedef struct
+{
+  const gchar *name;
+  gsize offset;
+} GstMeshCounter;
+
+/* Installs the read-only property "meshwave-stats" as prop_id: the
+ * counters (static storage, ended by { NULL }) in a structure called
+ * name. Needs gst_mesh_class_install_fields first (with the fields, or
+ * none); blurb describes the property. */
+void gst_mesh_class_install_counters (GObjectClass * klass, guint prop_id,
+    const gchar * name, const gchar * blurb, const GstMeshCounter * counters);
+
+/* Sets every counter of object to 0. */
+void gst_mesh_counters_reset (GstObject * object);
+
+/* Adds n to the counter at *counter, a field of object. */
+void gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n);
 
 G_END_DECLS
 

@@ -179,6 +179,12 @@ struct _GstMeshwaveDec
   GstFlowReturn task_ret;
 };
 
+static const GstMeshField fields[] = {
+  {PROP_STRATEGY, G_STRUCT_OFFSET (GstMeshwaveDec, strategy)},
+  {PROP_MAX_MEMORY, G_STRUCT_OFFSET (GstMeshwaveDec, max_memory)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshwaveDec, gst_meshwave_dec, GST_TYPE_ELEMENT)
 GST_ELEMENT_REGISTER_DEFINE (meshwavedec, "meshwavedec", GST_RANK_PRIMARY,
     GST_TYPE_MESHWAVE_DEC)
@@ -194,17 +200,11 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_ALWAYS,
     GST_STATIC_CAPS (GST_MESH_RAW_CAPS));
 
-static GstClockTime
-frame_time (gint fps_n, gint fps_d, guint64 frame)
-{
-  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
-}
-
 /* The buffer time of frame n in this stream. */
 static GstClockTime
 frame_pts (GstMeshwaveDec * self, guint64 frame)
 {
-  GstClockTimeDiff t = (GstClockTimeDiff) frame_time (self->fps_n,
+  GstClockTimeDiff t = (GstClockTimeDiff) gst_mesh_frame_time (self->fps_n,
       self->fps_d, frame);
 
   if (self->have_offset)
@@ -217,7 +217,7 @@ frame_pts (GstMeshwaveDec * self, guint64 frame)
 static GstClockTime
 frame_duration_guess (GstMeshwaveDec * self)
 {
-  gint n = 25, d = 1;
+  gint n = GST_MESH_FALLBACK_FPS_N, d = GST_MESH_FALLBACK_FPS_D;
 
   g_mutex_lock (&self->lock);
   if (self->have_header) {
@@ -225,7 +225,7 @@ frame_duration_guess (GstMeshwaveDec * self)
     d = self->fps_d;
   }
   g_mutex_unlock (&self->lock);
-  if (n == 25 && d == 1) {
+  if (n == GST_MESH_FALLBACK_FPS_N && d == GST_MESH_FALLBACK_FPS_D) {
     GstCaps *caps = gst_pad_get_current_caps (self->sinkpad);
     gint cn, cd;
 
@@ -236,7 +236,7 @@ frame_duration_guess (GstMeshwaveDec * self)
     if (caps)
       gst_caps_unref (caps);
   }
-  return frame_time (n, d, 1);
+  return gst_mesh_frame_time (n, d, 1);
 }
 
 static GstMeshwaveDecStrategy
@@ -278,8 +278,8 @@ clear_all_locked (GstMeshwaveDec * self)
   gst_buffer_replace (&self->triangles, NULL);
   self->have_header = FALSE;
   self->num_vertices = self->num_triangles = 0;
-  self->fps_n = 25;
-  self->fps_d = 1;
+  self->fps_n = GST_MESH_FALLBACK_FPS_N;
+  self->fps_d = GST_MESH_FALLBACK_FPS_D;
   self->total_frames = 0;
   self->order = MW_ORDER_TIME;
   gst_caps_replace (&self->pending_caps, NULL);
@@ -830,7 +830,7 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
         && self->have_header && info.type != MW_PACKET_HEADER
         && info.type != MW_PACKET_END) {
       self->offset = (GstClockTimeDiff) GST_BUFFER_PTS (buf) -
-          (GstClockTimeDiff) frame_time (self->fps_n, self->fps_d,
+          (GstClockTimeDiff) gst_mesh_frame_time (self->fps_n, self->fps_d,
           info.first_frame);
       self->have_offset = TRUE;
     }
@@ -1127,48 +1127,6 @@ gst_meshwave_dec_change_state (GstElement * element,
 }
 
 static void
-gst_meshwave_dec_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveDec *self = GST_MESHWAVE_DEC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_STRATEGY:
-      self->strategy = g_value_get_enum (value);
-      break;
-    case PROP_MAX_MEMORY:
-      self->max_memory = g_value_get_uint64 (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_meshwave_dec_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveDec *self = GST_MESHWAVE_DEC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_STRATEGY:
-      g_value_set_enum (value, self->strategy);
-      break;
-    case PROP_MAX_MEMORY:
-      g_value_set_uint64 (value, self->max_memory);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
 gst_meshwave_dec_finalize (GObject * object)
 {
   GstMeshwaveDec *self = GST_MESHWAVE_DEC (object);
@@ -1188,8 +1146,7 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_meshwave_dec_debug, "meshwavedec", 0,
       "meshwave decoder");
 
-  gobject_class->set_property = gst_meshwave_dec_set_property;
-  gobject_class->get_property = gst_meshwave_dec_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_meshwave_dec_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_meshwave_dec_change_state);

@@ -257,6 +257,23 @@ struct _GstMeshwaveEnc
   gfloat *scratch;              /* aligned copy of a frame */
 };
 
+static const GstMeshField fields[] = {
+  {PROP_RMSE, G_STRUCT_OFFSET (GstMeshwaveEnc, rmse)},
+  {PROP_BPFV, G_STRUCT_OFFSET (GstMeshwaveEnc, bpfv)},
+  {PROP_PROFILE, G_STRUCT_OFFSET (GstMeshwaveEnc, profile)},
+  {PROP_PREFILTER, G_STRUCT_OFFSET (GstMeshwaveEnc, prefilter)},
+  {PROP_TOLERANCE, G_STRUCT_OFFSET (GstMeshwaveEnc, tolerance)},
+  {PROP_KEEP, G_STRUCT_OFFSET (GstMeshwaveEnc, keep)},
+  {PROP_STEP, G_STRUCT_OFFSET (GstMeshwaveEnc, step)},
+  {PROP_ORDER, G_STRUCT_OFFSET (GstMeshwaveEnc, order)},
+  {PROP_SEGMENT, G_STRUCT_OFFSET (GstMeshwaveEnc, segment)},
+  {PROP_PACKET_SIZE, G_STRUCT_OFFSET (GstMeshwaveEnc, packet_size)},
+  {PROP_EFFORT, G_STRUCT_OFFSET (GstMeshwaveEnc, effort)},
+  {PROP_LEVELS, G_STRUCT_OFFSET (GstMeshwaveEnc, levels)},
+  {PROP_UNIFORM_STEPS, G_STRUCT_OFFSET (GstMeshwaveEnc, uniform_steps)},
+  {0}
+};
+
 G_DEFINE_TYPE (GstMeshwaveEnc, gst_meshwave_enc, GST_TYPE_ELEMENT)
 GST_ELEMENT_REGISTER_DEFINE (meshwaveenc, "meshwaveenc", GST_RANK_NONE,
     GST_TYPE_MESHWAVE_ENC)
@@ -271,12 +288,6 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_ALWAYS,
     GST_STATIC_CAPS (GST_MESHWAVE_CAPS ", "
         "stream-format = (string) { packet, mwv }"));
-
-static GstClockTime
-frame_time (gint fps_n, gint fps_d, guint64 frame)
-{
-  return gst_util_uint64_scale (frame, GST_SECOND * (guint64) fps_d, fps_n);
-}
 
 /* Frames per tree, for the latency: the segment, or the whole animation. */
 static guint64
@@ -296,8 +307,7 @@ tree_frames (GstMeshwaveEnc * self, guint segment)
   GST_OBJECT_UNLOCK (self);
   if (fps_n > 0 && gst_pad_peer_query_duration (self->sinkpad,
           GST_FORMAT_TIME, &dur) && dur > 0) {
-    frames = gst_util_uint64_scale_round (dur, fps_n,
-        GST_SECOND * (guint64) fps_d);
+    frames = gst_mesh_time_frames (fps_n, fps_d, dur);
     if (frames > 0)
       return MIN (frames, MAX_TREE_FRAMES);
   }
@@ -318,8 +328,7 @@ latency_rate (GstMeshwaveEnc * self, gint * fps_n, gint * fps_d)
   GST_OBJECT_UNLOCK (self);
   if (*fps_n > 0)
     return;
-  *fps_n = 25;
-  *fps_d = 1;
+  gst_mesh_rate_or_fallback (fps_n, fps_d);
   caps = gst_pad_peer_query_caps (self->sinkpad, NULL);
   if (caps && !gst_caps_is_empty (caps) && !gst_caps_is_any (caps)) {
     const GstStructure *s = gst_caps_get_structure (caps, 0);
@@ -345,7 +354,7 @@ own_latency (GstMeshwaveEnc * self)
   segment = self->segment;
   GST_OBJECT_UNLOCK (self);
   latency_rate (self, &fps_n, &fps_d);
-  return frame_time (fps_n, fps_d, tree_frames (self, segment));
+  return gst_mesh_frame_time (fps_n, fps_d, tree_frames (self, segment));
 }
 
 static void
@@ -393,6 +402,7 @@ gst_meshwave_enc_open_stream (GstMeshwaveEnc * self)
   mw_encoder_settings s;
   GstMapInfo map;
   gint64 dur = -1;
+  gint fps_n, fps_d;
   int err;
 
   fill_settings (self, &s);
@@ -401,8 +411,11 @@ gst_meshwave_enc_open_stream (GstMeshwaveEnc * self)
         ("A segment needs at least 2 frames"), ("segment=1"));
     return FALSE;
   }
-  s.fps_num = self->fps_n > 0 ? (uint32_t) self->fps_n : 25;
-  s.fps_den = self->fps_n > 0 ? (uint32_t) self->fps_d : 1;
+  fps_n = self->fps_n;
+  fps_d = self->fps_d;
+  gst_mesh_rate_or_fallback (&fps_n, &fps_d);
+  s.fps_num = (uint32_t) fps_n;
+  s.fps_den = (uint32_t) fps_d;
 
   /* The frame count goes into the header when upstream knows it (not
    * after a seek: the stream then starts in the middle). */
@@ -413,8 +426,7 @@ gst_meshwave_enc_open_stream (GstMeshwaveEnc * self)
       s.total_frames = (uint64_t) dur;
     } else if (self->fps_n > 0 && gst_pad_peer_query_duration (self->sinkpad,
             GST_FORMAT_TIME, &dur) && dur > 0) {
-      s.total_frames = gst_util_uint64_scale_round (dur, s.fps_num,
-          GST_SECOND * (guint64) s.fps_den);
+      s.total_frames = gst_mesh_time_frames (fps_n, fps_d, dur);
     }
   }
 
@@ -444,16 +456,17 @@ gst_meshwave_enc_send_src_caps (GstMeshwaveEnc * self)
 {
   GstCaps *caps;
   gboolean ok;
+  gint fps_n = self->fps_n, fps_d = self->fps_d;
 
   if (!self->src_caps_pending)
     return TRUE;
+  gst_mesh_rate_or_fallback (&fps_n, &fps_d);
   self->out_format =
       gst_meshwave_src_wants_mwv (self->srcpad) ? OUT_MWV : OUT_PACKET;
   caps = gst_caps_new_simple (GST_MESHWAVE_MEDIA_TYPE,
       "vertices", G_TYPE_INT, (gint) self->num_vertices,
       "triangles", G_TYPE_INT, (gint) self->num_triangles,
-      "framerate", GST_TYPE_FRACTION,
-      self->fps_n > 0 ? self->fps_n : 25, self->fps_n > 0 ? self->fps_d : 1,
+      "framerate", GST_TYPE_FRACTION, fps_n, fps_d,
       "stream-format", G_TYPE_STRING,
       self->out_format == OUT_MWV ? "mwv" : "packet", NULL);
   GST_DEBUG_OBJECT (self, "src caps %" GST_PTR_FORMAT, (gpointer) caps);
@@ -479,9 +492,10 @@ gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
     GstBuffer *buf;
     GstMapInfo map;
     GstClockTime pts, end;
-    gint fps_n = self->fps_n > 0 ? self->fps_n : 25;
-    gint fps_d = self->fps_n > 0 ? self->fps_d : 1;
+    gint fps_n = self->fps_n, fps_d = self->fps_d;
     GstFlowReturn r;
+
+    gst_mesh_rate_or_fallback (&fps_n, &fps_d);
 
     if (pkt.size > MW_RECORD_MAX_PAYLOAD) {
       GST_ELEMENT_ERROR (self, STREAM, ENCODE, (NULL),
@@ -498,9 +512,10 @@ gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
       buf = gst_buffer_new_memdup (pkt.data, pkt.size);
     }
 
-    pts = self->ts_base + frame_time (fps_n, fps_d, pkt.first_frame);
+    pts = self->ts_base + gst_mesh_frame_time (fps_n, fps_d, pkt.first_frame);
     if (pkt.type == MW_PACKET_KEY || pkt.type == MW_PACKET_NODES)
-      end = self->ts_base + frame_time (fps_n, fps_d, pkt.last_frame + 1);
+      end = self->ts_base + gst_mesh_frame_time (fps_n, fps_d,
+          pkt.last_frame + 1);
     else
       end = pts;
     GST_BUFFER_PTS (buf) = pts;
@@ -665,11 +680,7 @@ gst_meshwave_enc_set_caps (GstMeshwaveEnc * self, GstCaps * caps)
   gint fps_n, fps_d, old_n, old_d;
 
   if (!gst_mesh_caps_parse (caps, &nv, &nt, &fps_n, &fps_d)) {
-    gchar *str = gst_caps_to_string (caps);
-
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION, (NULL),
-        ("unusable caps %s", str));
-    g_free (str);
+    gst_mesh_post_caps_error (GST_ELEMENT (self), caps);
     return FALSE;
   }
   if (self->have_caps && (nv != self->num_vertices
@@ -812,114 +823,6 @@ gst_meshwave_enc_change_state (GstElement * element,
 }
 
 static void
-gst_meshwave_enc_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveEnc *self = GST_MESHWAVE_ENC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_RMSE:
-      self->rmse = g_value_get_double (value);
-      break;
-    case PROP_BPFV:
-      self->bpfv = g_value_get_double (value);
-      break;
-    case PROP_PROFILE:
-      self->profile = g_value_get_enum (value);
-      break;
-    case PROP_PREFILTER:
-      self->prefilter = g_value_get_enum (value);
-      break;
-    case PROP_TOLERANCE:
-      self->tolerance = g_value_get_double (value);
-      break;
-    case PROP_KEEP:
-      self->keep = g_value_get_double (value);
-      break;
-    case PROP_STEP:
-      self->step = g_value_get_double (value);
-      break;
-    case PROP_ORDER:
-      self->order = g_value_get_enum (value);
-      break;
-    case PROP_SEGMENT:
-      self->segment = g_value_get_uint (value);
-      break;
-    case PROP_PACKET_SIZE:
-      self->packet_size = g_value_get_uint (value);
-      break;
-    case PROP_EFFORT:
-      self->effort = g_value_get_uint (value);
-      break;
-    case PROP_LEVELS:
-      self->levels = g_value_get_uint (value);
-      break;
-    case PROP_UNIFORM_STEPS:
-      self->uniform_steps = g_value_get_boolean (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_meshwave_enc_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstMeshwaveEnc *self = GST_MESHWAVE_ENC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_RMSE:
-      g_value_set_double (value, self->rmse);
-      break;
-    case PROP_BPFV:
-      g_value_set_double (value, self->bpfv);
-      break;
-    case PROP_PROFILE:
-      g_value_set_enum (value, self->profile);
-      break;
-    case PROP_PREFILTER:
-      g_value_set_enum (value, self->prefilter);
-      break;
-    case PROP_TOLERANCE:
-      g_value_set_double (value, self->tolerance);
-      break;
-    case PROP_KEEP:
-      g_value_set_double (value, self->keep);
-      break;
-    case PROP_STEP:
-      g_value_set_double (value, self->step);
-      break;
-    case PROP_ORDER:
-      g_value_set_enum (value, self->order);
-      break;
-    case PROP_SEGMENT:
-      g_value_set_uint (value, self->segment);
-      break;
-    case PROP_PACKET_SIZE:
-      g_value_set_uint (value, self->packet_size);
-      break;
-    case PROP_EFFORT:
-      g_value_set_uint (value, self->effort);
-      break;
-    case PROP_LEVELS:
-      g_value_set_uint (value, self->levels);
-      break;
-    case PROP_UNIFORM_STEPS:
-      g_value_set_boolean (value, self->uniform_steps);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
 gst_meshwave_enc_finalize (GObject * object)
 {
   GstMeshwaveEnc *self = GST_MESHWAVE_ENC (object);
@@ -941,8 +844,7 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_meshwave_enc_debug, "meshwaveenc", 0,
       "meshwave encoder");
 
-  gobject_class->set_property = gst_meshwave_enc_set_property;
-  gobject_class->get_property = gst_meshwave_enc_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_meshwave_enc_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_meshwave_enc_change_state);

@@ -54,16 +54,10 @@
 
 #include "gstmeshcommon.h"
 #include "gstmeshelements.h"
+#include "gstrtpmeshwavepayload.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_rtp_meshwave_pay_debug);
 #define GST_CAT_DEFAULT gst_rtp_meshwave_pay_debug
-
-/* The payload header (doc/rtp.md §3). */
-#define PHDR_SIZE 8
-#define FRAG_NONE 0
-#define FRAG_START 1
-#define FRAG_CONT 2
-#define FRAG_END 3
 
 #define DEFAULT_CONFIG_INTERVAL 1
 #define DEFAULT_CONFIG_IN_CAPS FALSE
@@ -102,6 +96,26 @@ struct _GstRtpMeshwavePay
       header_requests, dropped;
 };
 
+static const GstMeshField fields[] = {
+  {PROP_CONFIG_INTERVAL, G_STRUCT_OFFSET (GstRtpMeshwavePay, config_interval)},
+  {PROP_CONFIG_IN_CAPS, G_STRUCT_OFFSET (GstRtpMeshwavePay, config_in_caps)},
+  {0}
+};
+
+#define COUNTER(name, field) \
+  { name, G_STRUCT_OFFSET (GstRtpMeshwavePay, field) }
+static const GstMeshCounter counters[] = {
+  COUNTER ("packets-in", packets_in),
+  COUNTER ("rtp-packets", rtp_packets),
+  COUNTER ("fragmented", fragmented),
+  COUNTER ("headers-in", headers_in),
+  COUNTER ("header-repeats", header_repeats),
+  COUNTER ("header-requests", header_requests),
+  COUNTER ("dropped", dropped),
+  {NULL}
+};
+#undef COUNTER
+
 G_DEFINE_TYPE (GstRtpMeshwavePay, gst_rtp_meshwave_pay,
     GST_TYPE_RTP_BASE_PAYLOAD)
 GST_ELEMENT_REGISTER_DEFINE (rtpmeshwavepay, "rtpmeshwavepay",
@@ -120,39 +134,6 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
         "payload = (int) " GST_RTP_PAYLOAD_DYNAMIC_STRING ", "
         "clock-rate = (int) 90000, "
         "encoding-name = (string) X-MESHWAVE"));
-
-/* CRC-32 as the .mwv records use it (zlib's), a nibble at a time. */
-static guint32
-crc32_update (guint32 crc, const guint8 * p, gsize n)
-{
-  static const guint32 tab[16] = {
-    0x00000000, 0x1db71064, 0x3b6e20c8, 0x26d930ac,
-    0x76dc4190, 0x6b6b51f4, 0x4db26158, 0x5005713c,
-    0xedb88320, 0xf00f9344, 0xd6d6a3e8, 0xcb61b38c,
-    0x9b64c2b0, 0x86d3d2d4, 0xa00ae278, 0xbdbdf21c
-  };
-
-  crc = ~crc;
-  while (n--) {
-    crc ^= *p++;
-    crc = (crc >> 4) ^ tab[crc & 15];
-    crc = (crc >> 4) ^ tab[crc & 15];
-  }
-  return ~crc;
-}
-
-/* The header identifier: the low 24 bits of the header's CRC-32. */
-static guint32
-header_ident (GstBuffer * header)
-{
-  GstMapInfo map;
-  guint32 crc;
-
-  gst_buffer_map (header, &map, GST_MAP_READ);
-  crc = crc32_update (0, map.data, map.size);
-  gst_buffer_unmap (header, &map);
-  return crc & 0xffffff;
-}
 
 static gboolean
 gst_rtp_meshwave_pay_update_caps (GstRtpMeshwavePay * self)
@@ -211,40 +192,35 @@ gst_rtp_meshwave_pay_send (GstRtpMeshwavePay * self, GstBuffer * packet,
   GstBufferList *list;
   guint n = 0;
 
-  if (max_payload <= PHDR_SIZE) {
+  if (max_payload <= GST_RTP_MESHWAVE_PHDR_SIZE) {
     GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("The MTU is too small"),
         ("mtu %u leaves no room for the payload",
             GST_RTP_BASE_PAYLOAD_MTU (base)));
     return GST_FLOW_ERROR;
   }
-  max_payload -= PHDR_SIZE;
+  max_payload -= GST_RTP_MESHWAVE_PHDR_SIZE;
 
   list = gst_buffer_list_new_sized (size / max_payload + 1);
   while (off < size) {
     gsize len = MIN (size - off, max_payload);
     gboolean first = off == 0, last = off + len == size;
     GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+    GstRtpMeshwavePhdr ph = { ident, GST_RTP_MESHWAVE_FRAG_CONT, type,
+      (guint32) off
+    };
     GstBuffer *out;
-    guint8 *h;
-    guint frag;
 
     if (first && last)
-      frag = FRAG_NONE;
+      ph.frag = GST_RTP_MESHWAVE_FRAG_NONE;
     else if (first)
-      frag = FRAG_START;
+      ph.frag = GST_RTP_MESHWAVE_FRAG_START;
     else if (last)
-      frag = FRAG_END;
-    else
-      frag = FRAG_CONT;
+      ph.frag = GST_RTP_MESHWAVE_FRAG_END;
 
-    out = gst_rtp_base_payload_allocate_output_buffer (base, PHDR_SIZE, 0, 0);
+    out = gst_rtp_base_payload_allocate_output_buffer (base,
+        GST_RTP_MESHWAVE_PHDR_SIZE, 0, 0);
     gst_rtp_buffer_map (out, GST_MAP_WRITE, &rtp);
-    h = gst_rtp_buffer_get_payload (&rtp);
-    h[0] = (ident >> 16) & 0xff;
-    h[1] = (ident >> 8) & 0xff;
-    h[2] = ident & 0xff;
-    h[3] = (guint8) ((frag << 6) | ((guint) type << 4));
-    GST_WRITE_UINT32_BE (h + 4, (guint32) off);
+    gst_rtp_meshwave_phdr_write (gst_rtp_buffer_get_payload (&rtp), &ph);
     gst_rtp_buffer_set_marker (&rtp, last);
     gst_rtp_buffer_unmap (&rtp);
 
@@ -261,11 +237,8 @@ gst_rtp_meshwave_pay_send (GstRtpMeshwavePay * self, GstBuffer * packet,
     n++;
   }
 
-  GST_OBJECT_LOCK (self);
-  self->rtp_packets += n;
-  if (n > 1)
-    self->fragmented++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->rtp_packets, n);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->fragmented, n > 1);
   GST_LOG_OBJECT (self, "packet type %d, %" G_GSIZE_FORMAT " bytes in %u RTP "
       "packets, pts %" GST_TIME_FORMAT, type, size, n, GST_TIME_ARGS (pts));
   return gst_rtp_base_payload_push_list (base, list);
@@ -318,9 +291,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
   gboolean forced;
   int err;
 
-  GST_OBJECT_LOCK (self);
-  self->packets_in++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->packets_in, 1);
 
   if (!gst_buffer_map (buffer, &map, GST_MAP_READ)) {
     gst_buffer_unref (buffer);
@@ -353,7 +324,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
       /* Keep a copy: the input buffer may be reused upstream. */
       gst_buffer_replace (&self->header, NULL);
       self->header = gst_buffer_copy_deep (buffer);
-      self->ident = header_ident (self->header);
+      self->ident = gst_meshwave_header_ident (self->header);
       GST_INFO_OBJECT (self, "new stream header: %" G_GSIZE_FORMAT " bytes, "
           "ident %06x", gst_buffer_get_size (self->header), self->ident);
       if (!gst_rtp_meshwave_pay_update_caps (self)) {
@@ -381,9 +352,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
   if (header_due (self, &info, rt, &forced)) {
     GST_DEBUG_OBJECT (self, "header again (%s) before a packet of segment %u",
         forced ? "requested" : "interval", info.segment);
-    GST_OBJECT_LOCK (self);
-    self->header_repeats++;
-    GST_OBJECT_UNLOCK (self);
+    gst_mesh_counter_add (GST_OBJECT (self), &self->header_repeats, 1);
     self->last_header_rt = rt;
     ret = gst_rtp_meshwave_pay_send (self, self->header, MW_PACKET_HEADER,
         self->ident, pts, FALSE);
@@ -399,9 +368,7 @@ gst_rtp_meshwave_pay_handle_buffer (GstRTPBasePayload * base,
   return ret;
 
 drop:
-  GST_OBJECT_LOCK (self);
-  self->dropped++;
-  GST_OBJECT_UNLOCK (self);
+  gst_mesh_counter_add (GST_OBJECT (self), &self->dropped, 1);
   gst_buffer_unref (buffer);
   return GST_FLOW_OK;
 }
@@ -467,10 +434,8 @@ gst_rtp_meshwave_pay_change_state (GstElement * element,
     g_clear_pointer (&self->caps_config, g_free);
     GST_OBJECT_LOCK (self);
     self->force_header = FALSE;
-    self->packets_in = self->rtp_packets = self->fragmented = 0;
-    self->headers_in = self->header_repeats = self->header_requests = 0;
-    self->dropped = 0;
     GST_OBJECT_UNLOCK (self);
+    gst_mesh_counters_reset (GST_OBJECT (self));
   }
   ret = GST_ELEMENT_CLASS (gst_rtp_meshwave_pay_parent_class)->change_state
       (element, transition);
@@ -479,71 +444,6 @@ gst_rtp_meshwave_pay_change_state (GstElement * element,
     g_clear_pointer (&self->caps_config, g_free);
   }
   return ret;
-}
-
-static GstStructure *
-gst_rtp_meshwave_pay_stats (GstRtpMeshwavePay * self)
-{
-  GstStructure *s;
-
-  GST_OBJECT_LOCK (self);
-  s = gst_structure_new ("application/x-rtp-meshwave-pay-stats",
-      "packets-in", G_TYPE_UINT64, self->packets_in,
-      "rtp-packets", G_TYPE_UINT64, self->rtp_packets,
-      "fragmented", G_TYPE_UINT64, self->fragmented,
-      "headers-in", G_TYPE_UINT64, self->headers_in,
-      "header-repeats", G_TYPE_UINT64, self->header_repeats,
-      "header-requests", G_TYPE_UINT64, self->header_requests,
-      "dropped", G_TYPE_UINT64, self->dropped, NULL);
-  GST_OBJECT_UNLOCK (self);
-  return s;
-}
-
-static void
-gst_rtp_meshwave_pay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstRtpMeshwavePay *self = GST_RTP_MESHWAVE_PAY (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_CONFIG_INTERVAL:
-      self->config_interval = g_value_get_int (value);
-      break;
-    case PROP_CONFIG_IN_CAPS:
-      self->config_in_caps = g_value_get_boolean (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_rtp_meshwave_pay_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstRtpMeshwavePay *self = GST_RTP_MESHWAVE_PAY (object);
-
-  switch (prop_id) {
-    case PROP_CONFIG_INTERVAL:
-      GST_OBJECT_LOCK (self);
-      g_value_set_int (value, self->config_interval);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_CONFIG_IN_CAPS:
-      GST_OBJECT_LOCK (self);
-      g_value_set_boolean (value, self->config_in_caps);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed (value, gst_rtp_meshwave_pay_stats (self));
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
 }
 
 static void
@@ -566,8 +466,7 @@ gst_rtp_meshwave_pay_class_init (GstRtpMeshwavePayClass * klass)
   GST_DEBUG_CATEGORY_INIT (gst_rtp_meshwave_pay_debug, "rtpmeshwavepay", 0,
       "meshwave RTP payloader");
 
-  gobject_class->set_property = gst_rtp_meshwave_pay_set_property;
-  gobject_class->get_property = gst_rtp_meshwave_pay_get_property;
+  gst_mesh_class_install_fields (gobject_class, fields);
   gobject_class->finalize = gst_rtp_meshwave_pay_finalize;
   element_class->change_state =
       GST_DEBUG_FUNCPTR (gst_rtp_meshwave_pay_change_state);
@@ -611,9 +510,8 @@ gst_rtp_meshwave_pay_class_init (GstRtpMeshwavePayClass * klass)
    * (force-key-unit events) and dropped. (GstRTPBasePayload has its own
    * "stats".)
    */
-  g_object_class_install_property (gobject_class, PROP_STATS,
-      g_param_spec_boxed ("meshwave-stats", "meshwave statistics",
-          "Payloader counters", GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  gst_mesh_class_install_counters (gobject_class, PROP_STATS,
+      "application/x-rtp-meshwave-pay-stats", "Payloader counters", counters);
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
