@@ -38,7 +38,9 @@ static inline int check_done(void)
     return check_failures ? 1 : 0;
 }
 
-/* Where ../shared/data is, from MESHWAVE_DATA or the source tree's neighbour. */
+/* The real test meshes' directory: MESHWAVE_DATA (meson sets it to
+ * ../shared/data beside the source tree), or NULL when it is unset or empty,
+ * and the caller then skips what needs the meshes. */
 static inline const char *check_data_dir(void)
 {
     const char *d = getenv("MESHWAVE_DATA");

@@ -10,9 +10,8 @@
  * the coefficient coder (coefcode.c): its parallelograms predict a smooth
  * surface much better than the neighbour mean of version 1 and 2 keys (the
  * mean of a vertex's earlier neighbours lies behind it), and its contexts
- * adapt to where the surface is rough: at grid steps of 1e-3 and 1.5e-4 of
- * the diagonal, 32-39% fewer key bytes on the cloth's first frame, 10-16%
- * on cow's, 16-24% on horse-gallop's (doc/codec.md).
+ * adapt to where the surface is rough, so keys take fewer bytes (doc/codec.md,
+ * "Keys and pre-filters", has the figures and how to measure them).
  */
 #include <math.h>
 #include <stdlib.h>

@@ -36,8 +36,8 @@ static int cmp_u32(const void *a, const void *b)
 }
 
 /* Sorts a vertex's list: most hold a handful, where an insertion sort
- * costs a fraction of a qsort call (qsort took 150 M of the 4.3 G
- * instructions of decoding the 100k-vertex wave); a long one (a huge fan)
+ * costs a fraction of a qsort call, and building a mesh's topology sorts
+ * lists for every vertex (in the decoder too); a long one (a huge fan)
  * still takes qsort. */
 static void sort_u32(uint32_t *v, size_t n)
 {

@@ -44,7 +44,8 @@
 #define MAX_RINGS 2400u         /* 1 + 3 N (N + 1) vertices: about 17.3 M */
 
 /* Constraint data is in floats: at 100 k vertices a substep streams through
- * it, and halving it saves a third of the time. Positions stay double. */
+ * it from memory, so halving its size shortens every substep. Positions stay
+ * double. */
 typedef struct cloth_edge {
     uint32_t v[2];
     float rest;
@@ -222,8 +223,8 @@ static int make_hinge(cloth_hinge *h, const double *x, const double *w, uint32_t
  * Reorders constraints by colour: a greedy colouring in which no two
  * constraints of one colour share a vertex, then a stable sort by colour.
  * Consecutive projections are then independent, so the processor overlaps
- * them (about twice as fast), and the Gauss-Seidel sweep stays a fixed order.
- * Past 63 colours (not reached by this mesh) the rest share the last one.
+ * them instead of waiting on each, and the Gauss-Seidel sweep stays a fixed
+ * order. Past 63 colours (not reached by this mesh) the rest share the last one.
  */
 static int color_sort(void *items, uint32_t count, size_t size, uint32_t nv,
                       const uint32_t *(*verts)(const void *item, int *n))
@@ -370,8 +371,9 @@ done:
  * of about m / dt^2, so a skirt of n edges of length h hanging under its own
  * weight stretches by roughly g dt^2 n^2 / 2: keeping that fixed needs
  * dt ~ h, a per-frame cost growing as V^1.5. dt ~ h^0.75 (cost ~ V^1.375) is
- * the compromise: 1000 steps/s at the default 12 rings (the fabric stretches
- * well under 1 %), 7700 at 100 k vertices (about 1.5 % on the hanging part).
+ * the compromise: 1000 steps/s at the default 12 rings, 7700 at 100 k
+ * vertices, where the hanging part stretches a little more
+ * (tests/test_simulate.c bounds the strain at 469 and 5000 vertices).
  */
 static uint32_t default_steps_per_second(uint32_t rings)
 {

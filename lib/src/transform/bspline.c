@@ -1,5 +1,6 @@
 /*
- * Endpoint-interpolating cubic B-spline wavelets on [0,1] (DESIGN §1).
+ * Endpoint-interpolating cubic B-spline wavelets on [0,1]: doc/format.md
+ * §3.1 specifies them, doc/codec.md ("The wavelet") says how they are used.
  *
  * Level j: knots 0,0,0,0, 1/2^j, ..., (2^j-1)/2^j, 1,1,1,1; n = 2^j + 3 cubic
  * B-splines phi^j_l. All construction works in units of the level-j knot
@@ -39,8 +40,8 @@
  * row two above bit for bit, every later row up to the right end is the same
  * computation on the same numbers. So only the transient (about 72 rows),
  * one period and the right tail are stored, about 90 factor rows per level
- * (J = 20: 3 ms, 250 kB); a level that never became periodic would simply
- * keep all its rows.
+ * whatever its length, so even the deepest levels factor quickly in little
+ * memory; a level that never became periodic would simply keep all its rows.
  *
  * Construction uses only IEEE basic operations and sqrt, so the matrices are
  * the same bits on every machine (the build forbids contraction into FMA).

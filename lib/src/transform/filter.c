@@ -1,6 +1,7 @@
 /*
  * The pre-filters, applied to each vertex coordinate's trajectory before the
- * wavelet transform (DESIGN §1):
+ * wavelet transform (doc/codec.md, "Keys and pre-filters"; the inverse is
+ * doc/format.md §7):
  *   position      x(k) = p(k) - r
  *   velocity      x(k) = p(k) - p(k-1)
  *   acceleration  x(k) = p(k) - 2 p(k-1) + p(k-2)
