@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""The issue's benchmark targets from a meshwave-bench --json file.
+"""meshwave against its peers, from a meshwave-bench --json file.
 
 For each input and each KG bound (0.3% and 0.1%): meshwave's smallest
-configuration reaching the bound against the best peer's (bpfv ratio, target
-<= 0.7), the stall-free bandwidth of that configuration against the best
-per-frame peer's at the same bound (target <= 0.7), and its speeds and
-memory. doc/results.md quotes these lines.
+configuration reaching the bound against the best peer's (bpfv ratio), the
+stall-free bandwidth of that configuration against the best per-frame
+peer's at the same bound, and its speeds and memory; then meshwave's
+figures at rmse 1e-4. doc/results.md quotes these lines.
 
     /usr/bin/python3 tools/bench/targets.py bench.json
 """
