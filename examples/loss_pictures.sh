@@ -34,5 +34,7 @@ for loss in 0 1 5 20; do
     cp "$tmp/loss$loss-0030.png" "$out/loss-$loss.png"
     labels="$labels -label '$loss% loss, RMSE/diag $err' $out/loss-$loss.png"
 done
-eval montage $labels -tile 4x -geometry +2+2 "$out/loss-montage.png"
+# Labels need a font ImageMagick knows: DejaVu (fonts-dejavu-core) where it has it.
+font=$(convert -list font 2>/dev/null | grep -q 'DejaVu-Sans$' && echo "-font DejaVu-Sans")
+eval montage $font $labels -tile 4x -geometry +2+2 "$out/loss-montage.png"
 echo "$out/loss-montage.png"

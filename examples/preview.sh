@@ -93,5 +93,7 @@ while read -r f; do
     k=$(basename "$f" .png | sed 's/^sheet-0*\(.\)/\1/')
     set -- "$@" -label "frame $k" "$f"
 done < "$work/sheet.list"
-montage -pointsize $((h / 20)) "$@" -tile 4x -geometry +2+2 -depth 8 "$out/cloth-decoded-sheet.png"
+# Labels need a font ImageMagick knows: DejaVu (fonts-dejavu-core) where it has it.
+font=$(convert -list font 2>/dev/null | grep -q 'DejaVu-Sans$' && echo "-font DejaVu-Sans")
+montage $font -pointsize $((h / 20)) "$@" -tile 4x -geometry +2+2 -depth 8 "$out/cloth-decoded-sheet.png"
 ls -l "$out/cloth-preview.webm" "$out/cloth-decoded-sheet.png"

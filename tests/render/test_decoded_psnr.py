@@ -57,6 +57,14 @@ BEGIN = "<!-- rendered-quality: begin -->"
 END = "<!-- rendered-quality: end -->"
 
 
+def montage():
+    """ImageMagick's montage, with a font it knows for the labels: DejaVu
+    (fonts-dejavu-core) where it has it, else its own default."""
+    fonts = subprocess.run(["convert", "-list", "font"], stdout=subprocess.PIPE,
+                           stderr=subprocess.DEVNULL, text=True).stdout
+    return ["montage", "-font", "DejaVu-Sans"] if "DejaVu-Sans\n" in fonts else ["montage"]
+
+
 def run(cmd):
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                        universal_newlines=True)
@@ -133,7 +141,7 @@ def make_images(b, ref, dec, dec_dbs, outdir):
         path = os.path.join(b.work, "diff-%04d.png" % frame_of(ref[i]))
         pngpsnr.write_png(path, wr, hr, bytes(min(255, 8 * abs(x - y)) for x, y in zip(pr, pd)))
         diffs.append(path)
-    args = ["montage", "-pointsize", str(max(9, b.a.width // 28))]
+    args = montage() + ["-pointsize", str(max(9, b.a.width // 28))]
     for i in pick:
         args += ["-label", "original, frame %d" % frame_of(ref[i]), ref[i]]
     for i in pick:
@@ -158,7 +166,7 @@ def make_images(b, ref, dec, dec_dbs, outdir):
             cells[f].append(("--rmse %s: %s dB" % (rmse, fmt(db)), got[k]))
     parts = []
     for f in crops:
-        args = ["montage", "-pointsize", str(max(9, w // 28))]
+        args = montage() + ["-pointsize", str(max(9, w // 28))]
         for label, path in cells[f]:
             crop = os.path.join(b.work, "crop-%d-%s" % (f, os.path.basename(path)))
             run(["convert", path, "-crop", crops[f], "+repage", "-scale", "200%", crop])

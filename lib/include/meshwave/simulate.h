@@ -34,7 +34,8 @@ typedef struct mw_sim mw_sim;
 
 /*
  * Creates a generator. resolution is the approximate vertex count (cloth:
- * about 441 by default, i.e. ~800 triangles; 0 takes the default); it is
+ * 441 asked by default, which the disc's grid makes 469 vertices and 864
+ * triangles; 0 takes the default); it is
  * rounded to what the pattern's grid can make. Frames are produced at fps
  * (25 for the cloth when 0). Deterministic: the same arguments give the same
  * floats on the same platform. MW_EINVAL, MW_ENOMEM.
