@@ -153,7 +153,6 @@ int mw_enc_plan(const mw_encoder_settings *s, const mw_topology *t, const float 
 
 /* ---- quantiser.c ---- */
 
-double mw_enc_class_multiplier(unsigned k);
 /* The step of a node's packet: the base times its class's multiplier. */
 double mw_enc_packet_step(const mw_segenc *sc, double base, uint32_t node);
 /* The step of the node's values: the packet's over the node's norm. */

@@ -15,7 +15,7 @@
 #define PREDICTIVE_SAMPLE 4000000
 #define PREDICTIVE_SEARCH_VERTICES 16384
 
-double mw_enc_class_multiplier(unsigned k)
+static double class_multiplier(unsigned k)
 {
     return exp2(((int)k - STEP_UNIT) * 0.5);
 }
@@ -23,7 +23,7 @@ double mw_enc_class_multiplier(unsigned k)
 /* The step of a node's packet: the base times its class's multiplier. */
 double mw_enc_packet_step(const mw_segenc *sc, double base, uint32_t node)
 {
-    return sc->s.profile == MW_PROFILE_PAPER ? base : base * mw_enc_class_multiplier(sc->step_class[node]);
+    return sc->s.profile == MW_PROFILE_PAPER ? base : base * class_multiplier(sc->step_class[node]);
 }
 
 double mw_enc_node_step(const mw_segenc *sc, double base, uint32_t node)
