@@ -69,15 +69,6 @@ struct mw_cloth {
     uint64_t frame, step;
 };
 
-static void *alloc_array(size_t n, size_t size)
-{
-    if (n == 0)
-        n = 1;
-    if (n > SIZE_MAX / size)
-        return NULL;
-    return malloc(n * size);
-}
-
 static uint64_t ring_vertices(uint64_t n)
 {
     return 1 + 3 * n * (n + 1);
@@ -231,8 +222,8 @@ static int color_sort(void *items, uint32_t count, size_t size, uint32_t nv,
 {
     enum { COLORS = 64 };
     uint64_t *used = calloc(nv ? nv : 1, sizeof(*used));
-    uint8_t *color = alloc_array(count, 1);
-    unsigned char *sorted = alloc_array(count, size);
+    uint8_t *color = mw_sim_alloc_array(count, 1);
+    unsigned char *sorted = mw_sim_alloc_array(count, size);
     uint32_t pos[COLORS + 1] = { 0 };
     int ret = MW_ENOMEM;
     if (!used || !color || !sorted)
@@ -283,9 +274,9 @@ static int build_constraints(mw_cloth *c)
 {
     const uint32_t nv = c->nv, nt = c->nt;
     const size_t nhe = (size_t)nt * 3;
-    uint32_t *start = alloc_array((size_t)nv + 1, sizeof(*start));
-    uint32_t *he = alloc_array(nhe, sizeof(*he)); /* 3 * triangle + corner */
-    uint32_t *mate = alloc_array(nhe, sizeof(*mate));
+    uint32_t *start = mw_sim_alloc_array((size_t)nv + 1, sizeof(*start));
+    uint32_t *he = mw_sim_alloc_array(nhe, sizeof(*he)); /* 3 * triangle + corner */
+    uint32_t *mate = mw_sim_alloc_array(nhe, sizeof(*mate));
     int ret = MW_ENOMEM;
     if (!start || !he || !mate)
         goto done;
@@ -328,8 +319,8 @@ static int build_constraints(mw_cloth *c)
         }
     }
 
-    c->edges = alloc_array(ne, sizeof(*c->edges));
-    c->hinges = alloc_array(nh, sizeof(*c->hinges));
+    c->edges = mw_sim_alloc_array(ne, sizeof(*c->edges));
+    c->hinges = mw_sim_alloc_array(nh, sizeof(*c->hinges));
     if (!c->edges || !c->hinges)
         goto done;
 
@@ -408,9 +399,9 @@ int mw_cloth_open(mw_cloth **out, uint32_t resolution, double fps,
     c->fps = fps;
 
     const size_t n3 = (size_t)c->nv * 3;
-    c->tri = alloc_array((size_t)c->nt * 3, sizeof(*c->tri));
-    c->x = alloc_array(n3, sizeof(double));
-    c->xp = alloc_array(n3, sizeof(double));
+    c->tri = mw_sim_alloc_array((size_t)c->nt * 3, sizeof(*c->tri));
+    c->x = mw_sim_alloc_array(n3, sizeof(double));
+    c->xp = mw_sim_alloc_array(n3, sizeof(double));
     c->v = calloc(n3, sizeof(double));
     c->w = calloc(c->nv, sizeof(double));
     if (!c->tri || !c->x || !c->xp || !c->v || !c->w) {

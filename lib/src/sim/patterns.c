@@ -49,15 +49,6 @@ struct mw_sim {
     wave wave;
 };
 
-static void *alloc_array(size_t n, size_t size)
-{
-    if (n == 0)
-        n = 1;
-    if (n > SIZE_MAX / size)
-        return NULL;
-    return malloc(n * size);
-}
-
 static int wave_open(mw_sim *s, uint32_t resolution, double fps)
 {
     wave *w = &s->wave;
@@ -72,14 +63,14 @@ static int wave_open(mw_sim *s, uint32_t resolution, double fps)
     s->num_vertices = side * side;
     s->num_triangles = 2 * (side - 1) * (side - 1);
 
-    s->triangles = alloc_array((size_t)s->num_triangles * 3, sizeof(*s->triangles));
-    w->x = alloc_array(side, sizeof(*w->x));
-    w->z = alloc_array(side, sizeof(*w->z));
-    w->sb = alloc_array(side, sizeof(*w->sb));
-    w->cb = alloc_array(side, sizeof(*w->cb));
-    w->s1 = alloc_array(side, sizeof(*w->s1));
-    w->sa = alloc_array(side, sizeof(*w->sa));
-    w->ca = alloc_array(side, sizeof(*w->ca));
+    s->triangles = mw_sim_alloc_array((size_t)s->num_triangles * 3, sizeof(*s->triangles));
+    w->x = mw_sim_alloc_array(side, sizeof(*w->x));
+    w->z = mw_sim_alloc_array(side, sizeof(*w->z));
+    w->sb = mw_sim_alloc_array(side, sizeof(*w->sb));
+    w->cb = mw_sim_alloc_array(side, sizeof(*w->cb));
+    w->s1 = mw_sim_alloc_array(side, sizeof(*w->s1));
+    w->sa = mw_sim_alloc_array(side, sizeof(*w->sa));
+    w->ca = mw_sim_alloc_array(side, sizeof(*w->ca));
     if (!s->triangles || !w->x || !w->z || !w->sb || !w->cb || !w->s1 || !w->sa || !w->ca)
         return MW_ENOMEM;
 

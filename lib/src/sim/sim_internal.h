@@ -7,11 +7,23 @@
 #define MW_SIM_INTERNAL_H
 
 #include <stdint.h>
+#include <stdlib.h>
 
 #include "meshwave/simulate.h"
 
 /* The scene's sizes (MW_CLOTH_RADIUS, ...) are public, in simulate.h. */
 #define MW_CLOTH_DEFAULT_RESOLUTION 441u
+
+/* malloc of n elements (at least one, so that NULL means failure), NULL
+ * when the size overflows. */
+static inline void *mw_sim_alloc_array(size_t n, size_t size)
+{
+    if (n == 0)
+        n = 1;
+    if (n > SIZE_MAX / size)
+        return NULL;
+    return malloc(n * size);
+}
 
 typedef struct mw_cloth mw_cloth;
 
