@@ -16,6 +16,7 @@ unit_tests = {
   'stream' : 'codec',
   'golden' : 'codec',
   'truncation' : 'robustness',
+  'dense' : 'robustness',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
@@ -24,7 +25,10 @@ unit_tests = {
 foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
-  test(name, exe, suite : suite, env : test_env, timeout : name == 'codec' ? 900 : 300,
+  # test_dense takes seconds (30 s under the sanitizers); a quadratic
+  # setup step takes minutes there and hits its timeout.
+  test(name, exe, suite : suite, env : test_env,
+    timeout : {'codec' : 900, 'dense' : 120}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 

@@ -98,9 +98,12 @@ static int cmp_edge(const void *x, const void *y)
 }
 
 /* Sorts edge records by (u, v, opp), as qsort with cmp_edge would: a
- * counting sort on u (there are nv buckets) and then insertion sorts of
- * the few records of each u. Linear, where qsort was most of the setup of
- * a large mesh. MW_ENOMEM. */
+ * counting sort on u (there are nv buckets), then a sort of each u's
+ * records. Linear on a real mesh, where qsort of the whole was most of the
+ * setup; a bucket of more than a few records (a vertex in thousands of
+ * triangles, repeated ones in hostile input) takes qsort, so that no input
+ * makes it quadratic. The key is the whole record: any sort gives the same
+ * order. MW_ENOMEM. */
 static int sort_edges(edge_rec *ed, size_t ne, size_t nv)
 {
     size_t *start = calloc(nv + 2, sizeof(*start));
@@ -117,7 +120,11 @@ static int sort_edges(edge_rec *ed, size_t ne, size_t nv)
     for (size_t i = 0; i < ne; i++)
         out[start[ed[i].u + 1]++] = ed[i];
     /* start[u + 1] is now the end of bucket u, start[u] its beginning. */
-    for (size_t u = 0; u < nv; u++)
+    for (size_t u = 0; u < nv; u++) {
+        if (start[u + 1] - start[u] > 32) {
+            qsort(out + start[u], start[u + 1] - start[u], sizeof(*out), cmp_edge);
+            continue;
+        }
         for (size_t i = start[u] + 1; i < start[u + 1]; i++) {
             edge_rec x = out[i];
             size_t j = i;
@@ -127,6 +134,7 @@ static int sort_edges(edge_rec *ed, size_t ne, size_t nv)
             }
             out[j] = x;
         }
+    }
     memcpy(ed, out, ne * sizeof(*ed));
     free(out);
     free(start);
