@@ -33,8 +33,10 @@ lib_src_inc = include_directories('src')
 lib_args = ['-DMW_BUILDING_LIBRARY']
 # A fuzzing build instruments the library too, so that the fuzzer sees the
 # decoder's coverage and not only its own driver's.
+# Its arithmetic kernels are left out (tests/fuzz/coverage-ignore.txt).
 if get_option('fuzzing')
-  lib_args += '-fsanitize=fuzzer-no-link'
+  lib_args += ['-fsanitize=fuzzer-no-link', '-fsanitize-coverage-ignorelist=' +
+    meson.project_source_root() / 'tests' / 'fuzz' / 'coverage-ignore.txt']
 endif
 if cc.has_header_symbol('sys/mman.h', 'MADV_HUGEPAGE', prefix : '#define _DEFAULT_SOURCE')
   lib_args += '-DMW_HAVE_MADV_HUGEPAGE'

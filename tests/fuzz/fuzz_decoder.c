@@ -12,19 +12,35 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+/* Takes frames while the decoder has them and the budget lasts. */
+static void pull_frames(mw_decoder *dec, mw_frame_mode mode, float *frame, int64_t *budget)
+{
+    mw_stream_info info;
+    uint64_t f;
+    while (mw_decoder_get_info(dec, &info) == MW_OK && *budget > 0 &&
+           mw_decoder_get_frame(dec, mode, frame, &f) == MW_OK)
+        *budget -= info.num_vertices;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     mw_decoder_settings s;
     mw_decoder_default_settings(&s);
-    /* Small limits keep the fuzzer fast; they are the caller's to set. */
-    s.max_vertices = 1u << 16;
+    /* Bounds on the work per input, as dav1d's fuzzers bound the frame
+     * size: a small mesh, little coefficient memory, and a budget of
+     * synthesised vertex positions (frames times vertices) below. The
+     * triangle limit stays high: topology setup is a path of its own, and
+     * at 2^17 triangles a step worse than n log n shows as a timeout. */
+    s.max_vertices = 1u << 12;
     s.max_triangles = 1u << 17;
-    s.max_memory = 64u << 20;
+    s.max_memory = 8u << 20;
     mw_decoder *dec;
     if (mw_decoder_open(&dec, &s) < 0)
         return 0;
     float *frame = NULL;
     uint32_t frame_vertices = 0;
+    /* Vertex positions the target may pull; the seeds need up to 91 x 150. */
+    int64_t budget = 1 << 14;
     size_t pos = 0;
     while (pos < size) {
         const uint8_t *payload;
@@ -59,20 +75,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             frame = malloc((size_t)info.num_vertices * 3 * sizeof(float));
             frame_vertices = frame ? info.num_vertices : 0;
         }
-        if (frame) {
-            uint64_t f;
-            int guard = 0;
-            while (guard++ < 1000 && mw_decoder_get_frame(dec, MW_FRAME_COMPLETE, frame, &f) == MW_OK)
-                ;
-        }
+        if (frame)
+            pull_frames(dec, MW_FRAME_COMPLETE, frame, &budget);
     }
     mw_decoder_end(dec);
-    if (frame) {
-        uint64_t f;
-        int guard = 0;
-        while (guard++ < 1000 && mw_decoder_get_frame(dec, MW_FRAME_BEST_EFFORT, frame, &f) == MW_OK)
-            ;
-    }
+    if (frame)
+        pull_frames(dec, MW_FRAME_BEST_EFFORT, frame, &budget);
     free(frame);
     mw_decoder_close(&dec);
     return 0;

@@ -1,16 +1,32 @@
-# The decoder's fuzz target: always built into a replay driver that runs the
-# corpus and the past crashers; with -Dfuzzing=true (clang) also as a
-# libFuzzer binary: build/tests/fuzz/fuzz_decoder tests/fuzz/corpus
-replay = executable('fuzz_replay', 'fuzz_decoder.c', 'replay.c',
-  dependencies : [meshwave_dep])
-test('fuzz-replay', replay, args : [meson.current_source_dir() / 'corpus',
-  meson.current_source_dir() / 'crashers'], suite : 'robustness', timeout : 300)
+# Fuzz targets. Each is always built into a replay driver that runs its
+# corpus (corpus/NAME) and its past crashes (crashers/NAME) as the test
+# fuzz-replay-NAME; with -Dfuzzing=true (clang) also as a libFuzzer binary
+# fuzz_NAME. doc/fuzzing.md has the campaign commands.
+# Each target: name : [sources, c_args].
+fs = import('fs')
+fuzz_targets = {
+  'decoder' : [['fuzz_decoder.c'], []],
+  'pc2' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'p\'']],
+  'mdd' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'m\'']],
+  'obj' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'o\'']],
+  'roundtrip' : [['fuzz_roundtrip.c'], []],
+}
 
-if get_option('fuzzing')
-  if cc.get_id() != 'clang'
-    error('-Dfuzzing=true needs clang: CC=clang meson setup ...')
-  endif
-  executable('fuzz_decoder', 'fuzz_decoder.c',
-    c_args : ['-fsanitize=fuzzer'], link_args : ['-fsanitize=fuzzer'],
-    dependencies : [meshwave_dep])
+if get_option('fuzzing') and cc.get_id() != 'clang'
+  error('-Dfuzzing=true needs clang: CC=clang meson setup ...')
 endif
+
+foreach name, t : fuzz_targets
+  replay = executable('fuzz_replay_' + name, t[0], 'replay.c', c_args : t[1],
+    dependencies : [meshwave_dep])
+  replay_args = [meson.current_source_dir() / 'corpus' / name]
+  if fs.is_dir('crashers' / name)
+    replay_args += meson.current_source_dir() / 'crashers' / name
+  endif
+  test('fuzz-replay-' + name, replay, args : replay_args, suite : 'robustness',
+    timeout : 300)
+  if get_option('fuzzing')
+    executable('fuzz_' + name, t[0], c_args : t[1] + ['-fsanitize=fuzzer'],
+      link_args : ['-fsanitize=fuzzer'], dependencies : [meshwave_dep])
+  endif
+endforeach
