@@ -37,6 +37,32 @@ subdir('fuzz')
 
 if have_plugin
   gstcheck_dep = dependency('gstreamer-check-1.0', required : false)
+  # Under AddressSanitizer the plugin is instrumented, and GStreamer's own
+  # programs (gst-plugin-scanner, gst-inspect-1.0) can load it only with
+  # the sanitizer runtimes preloaded. Leak reports need the slow unwinder
+  # to see through GLib's frames, which the suppressions (lsan.supp) match;
+  # ubsan.supp names GStreamer's unaligned byte readers.
+  gst_sanitizer_env = {}
+  if get_option('b_sanitize').contains('address')
+    runtimes = ['asan']
+    if get_option('b_sanitize').contains('undefined')
+      runtimes += 'ubsan'
+    endif
+    preload = []
+    foreach rt : runtimes
+      name = cc.get_id() == 'clang' ? 'libclang_rt.@0@-x86_64.so'.format(rt) : 'lib@0@.so'.format(rt)
+      preload += run_command(cc.cmd_array(), '-print-file-name=' + name, check : true).stdout().strip()
+    endforeach
+    gst_sanitizer_env = {
+      'LD_PRELOAD' : ' '.join(preload),
+      'GST_PLUGIN_SCANNER' : meson.current_source_dir() / 'gst' / 'asan-scanner.sh',
+      'MW_GST_PLUGIN_SCANNER' : gst_dep.get_variable(pkgconfig : 'pluginscannerdir') / 'gst-plugin-scanner',
+      'LSAN_OPTIONS' : 'suppressions=' + meson.current_source_dir() / 'lsan.supp' +
+        ':fast_unwind_on_malloc=0:print_suppressions=0',
+      'UBSAN_OPTIONS' : 'suppressions=' + meson.current_source_dir() / 'ubsan.supp' +
+        ':halt_on_error=1:print_stacktrace=1',
+    }
+  endif
   subdir('gst')
   subdir('rtp')
   if have_renderer

@@ -10,11 +10,20 @@ status=0
 ninja -C build
 meson test -C build --print-errorlogs --num-processes 2 || status=1
 
-[ -f build-asan/build.ninja ] || meson setup build-asan -Db_sanitize=address,undefined \
-    -Db_lundef=false -Dplugin=disabled -Dbuildtype=debug
+# The plugin is built and its gst-check tests run here too (tests/meson.build
+# preloads the sanitizer runtimes for GStreamer's own programs and points
+# the sanitizers at tests/lsan.supp and tests/ubsan.supp). Not here: the
+# renderer (OSMesa), and the rtp suite, whose live, timed tests are run by
+# the normal build.
+asan_opts="-Db_sanitize=address,undefined -Db_lundef=false -Dbuildtype=debug -Dplugin=auto -Drenderer=disabled"
+if [ -f build-asan/build.ninja ]; then
+  meson configure build-asan $asan_opts
+else
+  meson setup build-asan $asan_opts
+fi
 ninja -C build-asan
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    meson test -C build-asan --print-errorlogs --num-processes 2 || status=1
+    meson test -C build-asan --print-errorlogs --num-processes 2 --no-suite rtp || status=1
 
 # One closing line that any CI reader understands.
 python3 - build/meson-logs/testlog.json build-asan/meson-logs/testlog.json <<'PY'

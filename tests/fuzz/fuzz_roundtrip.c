@@ -8,9 +8,10 @@
  *
  * Input: byte 0 vertices - 1 (at most 64), byte 1 frames - 1 (at most 48),
  * byte 2 triangles (at most 96), byte 3 which settings and how positions
- * are read, then 3 bytes per triangle (indices modulo the vertex count),
- * then the positions: float32 little-endian, or (bit 7 of byte 3) int8 in
- * 1/64 units, which is motion the codec is built for. Bytes past the end
+ * are read, byte 4 a scale, then 3 bytes per triangle (indices modulo the
+ * vertex count), then the positions: float32 little-endian, or (bit 7 of
+ * byte 3) int8 times 2^(scale - 134), so that one byte takes a smooth
+ * motion from 1e-40 to 1e38 across the float range. Bytes past the end
  * read as zero.
  */
 #include <math.h>
@@ -37,10 +38,10 @@ static uint8_t next_byte(input *in)
     return in->pos < in->size ? in->data[in->pos++] : (in->pos++, 0);
 }
 
-static float next_float(input *in, int small)
+static float next_float(input *in, int small, int scale)
 {
     if (small)
-        return (float)(int8_t)next_byte(in) / 64.0f;
+        return ldexpf((float)(int8_t)next_byte(in), scale - 134);
     uint32_t u = 0;
     for (int i = 0; i < 4; i++)
         u |= (uint32_t)next_byte(in) << (8 * i);
@@ -150,6 +151,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint32_t nf = next_byte(&in) % MAX_FRAMES + 1;
     uint32_t nt = next_byte(&in) % (MAX_TRIANGLES + 1);
     uint8_t mode = next_byte(&in);
+    int scale = next_byte(&in);
     uint32_t tris[3 * MAX_TRIANGLES];
     for (size_t i = 0; i < (size_t)nt * 3; i++)
         tris[i] = next_byte(&in) % nv;
@@ -157,7 +159,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!pos)
         return 0;
     for (size_t i = 0; i < (size_t)nv * nf * 3; i++)
-        pos[i] = next_float(&in, mode & 0x80);
+        pos[i] = next_float(&in, mode & 0x80, scale);
 
     /* Every input at the default settings and the paper profile, and at
      * one variant that byte 3 picks. */

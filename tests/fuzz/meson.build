@@ -2,23 +2,28 @@
 # corpus (corpus/NAME) and its past crashes (crashers/NAME) as the test
 # fuzz-replay-NAME; with -Dfuzzing=true (clang) also as a libFuzzer binary
 # fuzz_NAME. doc/fuzzing.md has the campaign commands.
-# Each target: name : [sources, c_args].
+# Each target: name : [sources, c_args, dependencies besides meshwave].
 fs = import('fs')
 fuzz_targets = {
-  'decoder' : [['fuzz_decoder.c'], []],
-  'pc2' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'p\'']],
-  'mdd' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'m\'']],
-  'obj' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'o\'']],
-  'roundtrip' : [['fuzz_roundtrip.c'], []],
+  'decoder' : [['fuzz_decoder.c'], [], []],
+  'pc2' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'p\''], []],
+  'mdd' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'m\''], []],
+  'obj' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'o\''], []],
+  'roundtrip' : [['fuzz_roundtrip.c'], [], []],
 }
 
 if get_option('fuzzing') and cc.get_id() != 'clang'
   error('-Dfuzzing=true needs clang: CC=clang meson setup ...')
 endif
+# The instrumented library calls into libFuzzer, which only the fuzz
+# executables link.
+if get_option('fuzzing') and get_option('b_lundef')
+  error('-Dfuzzing=true needs -Db_lundef=false')
+endif
 
 foreach name, t : fuzz_targets
   replay = executable('fuzz_replay_' + name, t[0], 'replay.c', c_args : t[1],
-    dependencies : [meshwave_dep])
+    dependencies : [meshwave_dep] + t[2])
   replay_args = [meson.current_source_dir() / 'corpus' / name]
   if fs.is_dir('crashers' / name)
     replay_args += meson.current_source_dir() / 'crashers' / name
@@ -27,6 +32,6 @@ foreach name, t : fuzz_targets
     timeout : 300)
   if get_option('fuzzing')
     executable('fuzz_' + name, t[0], c_args : t[1] + ['-fsanitize=fuzzer'],
-      link_args : ['-fsanitize=fuzzer'], dependencies : [meshwave_dep])
+      link_args : ['-fsanitize=fuzzer'], dependencies : [meshwave_dep] + t[2])
   endif
 endforeach

@@ -60,8 +60,9 @@ write('obj', 'bad-index.obj', b'v 0 0 0\nv 1 0 0\nf 1 2 3\n')
 
 
 def roundtrip(nv, nf, tris, mode, values):
-    """The round-trip target's input: counts, mode, triangles, positions."""
-    out = bytes([nv - 1, nf - 1, len(tris), mode])
+    """The round-trip target's input: counts, mode, scale (int8 values in
+    1/64 units), triangles, positions."""
+    out = bytes([nv - 1, nf - 1, len(tris), mode, 128])
     out += bytes(i for t in tris for i in t)
     if mode & 0x80:
         return out + bytes(max(-128, min(127, round(v * 64))) & 0xff for v in values)

@@ -7,7 +7,7 @@ gst_test_env = {
   'MESHWAVE_SOURCE' : meson.project_source_root(),
   'GST_PLUGIN_PATH' : plugin_dir,
   'CK_DEFAULT_TIMEOUT' : '120',
-}
+} + gst_sanitizer_env
 
 gst_tests = ['meshtestsrc', 'meshcacheparse', 'objparse', 'meshcacheenc']
 
