@@ -25,7 +25,7 @@ unit_tests = {
 foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
-  # test_dense takes seconds (30 s under the sanitizers); a quadratic
+  # test_dense takes seconds (about 20 s under the sanitizers); a quadratic
   # setup step takes minutes there and hits its timeout.
   test(name, exe, suite : suite, env : test_env,
     timeout : {'codec' : 900, 'dense' : 120}.get(name, 300),
@@ -42,16 +42,20 @@ if have_plugin
   # the sanitizer runtimes preloaded. Leak reports need the slow unwinder
   # to see through GLib's frames, which the suppressions (lsan.supp) match;
   # ubsan.supp names GStreamer's unaligned byte readers.
+  # This is set up for gcc, whose runtimes are shared libraries (clang
+  # links its own into each executable).
   gst_sanitizer_env = {}
-  if get_option('b_sanitize').contains('address')
+  if get_option('b_sanitize').contains('address') and cc.get_id() != 'gcc'
+    warning('the GStreamer tests under the sanitizers are set up for gcc only')
+  elif get_option('b_sanitize').contains('address')
     runtimes = ['asan']
     if get_option('b_sanitize').contains('undefined')
       runtimes += 'ubsan'
     endif
     preload = []
     foreach rt : runtimes
-      name = cc.get_id() == 'clang' ? 'libclang_rt.@0@-x86_64.so'.format(rt) : 'lib@0@.so'.format(rt)
-      preload += run_command(cc.cmd_array(), '-print-file-name=' + name, check : true).stdout().strip()
+      preload += run_command(cc.cmd_array(), '-print-file-name=lib@0@.so'.format(rt),
+        check : true).stdout().strip()
     endforeach
     gst_sanitizer_env = {
       'LD_PRELOAD' : ' '.join(preload),

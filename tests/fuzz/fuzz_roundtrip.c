@@ -1,14 +1,15 @@
 /*
  * Round-trip fuzz target: the input describes a small animation, which is
- * encoded at a few settings and decoded again. Whatever the encoder
+ * encoded at one of ten settings and decoded again. Whatever the encoder
  * accepts it must write a stream that its own decoder reads: the target
  * stops (abort) when the encoder succeeded but the decoder rejects a
  * packet, reads another mesh, returns a different number of frames or a
  * position that is not finite.
  *
  * Input: byte 0 vertices - 1 (at most 64), byte 1 frames - 1 (at most 48),
- * byte 2 triangles (at most 96), byte 3 which settings and how positions
- * are read, byte 4 a scale, then 3 bytes per triangle (indices modulo the
+ * byte 2 triangles (at most 96), byte 3 the settings (bits 0-3), whether
+ * the header declares the frame count (bit 4) and how positions are read
+ * (bit 7), byte 4 a scale, then 3 bytes per triangle (indices modulo the
  * vertex count), then the positions: float32 little-endian, or (bit 7 of
  * byte 3) int8 times 2^(scale - 134), so that one byte takes a smooth
  * motion from 1e-40 to 1e38 across the float range. Bytes past the end
@@ -161,32 +162,30 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (size_t i = 0; i < (size_t)nv * nf * 3; i++)
         pos[i] = next_float(&in, mode & 0x80, scale);
 
-    /* Every input at the default settings and the paper profile, and at
-     * one variant that byte 3 picks. */
-    mw_encoder_settings s[3];
-    const char *name[3] = {"default", "paper", NULL};
-    mw_encoder_default_settings(&s[0]);
-    mw_encoder_paper_settings(&s[1]);
-    mw_encoder_default_settings(&s[2]);
-    switch (mode & 7) {
-    case 0: s[2].effort = 1; name[2] = "effort 1"; break;
-    case 1: s[2].segment_frames = 8; name[2] = "segment 8"; break;
-    case 2: s[2].levels = 1; name[2] = "levels 1"; break;
-    case 3: s[2].order = MW_ORDER_PROGRESSIVE; name[2] = "progressive"; break;
-    case 4: s[2].bpfv = 4; name[2] = "bpfv 4"; break;
-    case 5: s[2].rmse = 1e-2; s[2].uniform_steps = 1; name[2] = "rmse 1e-2 uniform"; break;
-    case 6: s[2].order = MW_ORDER_DEPTH_FIRST; s[2].levels = MW_MAX_LEVELS; name[2] = "depth-first 16"; break;
-    default: s[2].prefilter = MW_PREFILTER_VELOCITY; s[2].packet_bytes = 64; name[2] = "velocity, 64-byte packets"; break;
+    /* One encode per input, at the settings the low bits of byte 3 pick:
+     * three per input made each run three times slower. */
+    mw_encoder_settings s;
+    const char *name;
+    mw_encoder_default_settings(&s);
+    switch (mode & 15) {
+    case 1: mw_encoder_paper_settings(&s); name = "paper"; break;
+    case 2: s.effort = 1; name = "effort 1"; break;
+    case 3: s.segment_frames = 8; name = "segment 8"; break;
+    case 4: s.levels = 1; name = "levels 1"; break;
+    case 5: s.order = MW_ORDER_PROGRESSIVE; name = "progressive"; break;
+    case 6: s.bpfv = 4; name = "bpfv 4"; break;
+    case 7: s.rmse = 1e-2; s.uniform_steps = 1; name = "rmse 1e-2 uniform"; break;
+    case 8: s.order = MW_ORDER_DEPTH_FIRST; s.levels = MW_MAX_LEVELS; name = "depth-first 16"; break;
+    case 9: s.prefilter = MW_PREFILTER_VELOCITY; s.packet_bytes = 64; name = "velocity, 64-byte packets"; break;
+    default: name = "default"; break;
     }
-    for (int k = 0; k < 3; k++) {
-        /* Bit 3 declares the frame count in the header; the rest leave it unknown. */
-        s[k].total_frames = mode & 8 ? nf : 0;
-        packets p = {0};
-        if (encode(&s[k], nv, nf, tris, nt, pos, &p) == 0)
-            decode_check(name[k], &p, nv, nf, tris, nt);
-        free(p.buf);
-        free(p.end);
-    }
+    /* Bit 4 declares the frame count in the header; otherwise it is unknown. */
+    s.total_frames = mode & 16 ? nf : 0;
+    packets p = {0};
+    if (encode(&s, nv, nf, tris, nt, pos, &p) == 0)
+        decode_check(name, &p, nv, nf, tris, nt);
+    free(p.buf);
+    free(p.end);
     free(pos);
     return 0;
 }

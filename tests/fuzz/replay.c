@@ -1,7 +1,8 @@
 /*
- * Runs the fuzz target over files and directories given on the command line
- * (the stored corpus and tests/fuzz/crashers), so that every input that
- * once found a bug stays a test, with or without a fuzzing engine.
+ * Runs a fuzz target over files and directories given on the command line
+ * (its corpus and its crashers, tests/fuzz/meson.build), so that every
+ * input that once found a bug stays a test, with or without a fuzzing
+ * engine.
  */
 #include <dirent.h>
 #include <stdint.h>

@@ -59,10 +59,10 @@ write('obj', 'no-faces.obj', b'v 1e-3 2.5E+2 -0.0\nv 3 4 5\n')
 write('obj', 'bad-index.obj', b'v 0 0 0\nv 1 0 0\nf 1 2 3\n')
 
 
-def roundtrip(nv, nf, tris, mode, values):
-    """The round-trip target's input: counts, mode, scale (int8 values in
-    1/64 units), triangles, positions."""
-    out = bytes([nv - 1, nf - 1, len(tris), mode, 128])
+def roundtrip(nv, nf, tris, mode, values, scale=128):
+    """The round-trip target's input: counts, mode, scale (128: int8 values
+    in 1/64 units), triangles, positions."""
+    out = bytes([nv - 1, nf - 1, len(tris), mode, scale])
     out += bytes(i for t in tris for i in t)
     if mode & 0x80:
         return out + bytes(max(-128, min(127, round(v * 64))) & 0xff for v in values)
@@ -70,10 +70,15 @@ def roundtrip(nv, nf, tris, mode, values):
 
 
 flat = [c for f in grid(4, 12)[0] for v in f for c in v]
-write('roundtrip', 'grid-int8-effort1', roundtrip(16, 12, tris, 0x88, flat))
-write('roundtrip', 'grid-float-segments', roundtrip(16, 12, tris, 0x01, flat))
-write('roundtrip', 'grid-float-bpfv', roundtrip(16, 12, tris, 0x0c, flat))
-write('roundtrip', 'grid-int8-progressive', roundtrip(16, 12, tris, 0x83, flat))
-write('roundtrip', 'one-vertex-still', roundtrip(1, 5, [], 0x02, [1.0, 2.0, 3.0] * 5))
-write('roundtrip', 'points-large', roundtrip(3, 4, [(0, 1, 2)], 0x06,
+write('roundtrip', 'grid-int8-effort1', roundtrip(16, 12, tris, 0x92, flat))
+write('roundtrip', 'grid-float-segments', roundtrip(16, 12, tris, 0x03, flat))
+write('roundtrip', 'grid-float-bpfv', roundtrip(16, 12, tris, 0x16, flat))
+write('roundtrip', 'grid-int8-paper', roundtrip(16, 12, tris, 0x81, flat))
+write('roundtrip', 'grid-int8-progressive', roundtrip(16, 12, tris, 0x85, flat))
+write('roundtrip', 'one-vertex-still', roundtrip(1, 5, [], 0x04, [1.0, 2.0, 3.0] * 5))
+write('roundtrip', 'points-large', roundtrip(3, 4, [(0, 1, 2)], 0x08,
                                                [1e6 * (k % 5) for k in range(36)]))
+# Vertices that swap sides every frame, 1e37 apart: near the top of the
+# float range, where differences overflow.
+swap = [c for f in range(4) for v in range(3) for c in ((1 if (v + f) % 2 else -1) * 100 / 64, 0.75, -0.75)]
+write('roundtrip', 'swapping-huge', roundtrip(3, 4, [(0, 1, 2)], 0x80, swap, scale=250))
