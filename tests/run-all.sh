@@ -2,7 +2,7 @@
 # The whole test suite: a normal build with every test, then a build with
 # AddressSanitizer and UndefinedBehaviorSanitizer that runs them again, the
 # plugin's included. Build trees: build/ and build-asan/. On the 2-core
-# machine the sanitizer half takes about 12 minutes, 3 of them the gst
+# machine the sanitizer half's tests take about 12 minutes, 3 of them the gst
 # suite.
 set -eu
 cd "$(dirname "$0")/.."
