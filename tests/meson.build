@@ -19,6 +19,7 @@ unit_tests = {
   'encoder_input' : 'codec',
   'truncation' : 'robustness',
   'dsp' : 'dsp',
+  'dense' : 'robustness',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
@@ -27,7 +28,10 @@ unit_tests = {
 foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
-  test(name, exe, suite : suite, env : test_env, timeout : name == 'codec' ? 900 : 300,
+  # test_dense takes seconds (about 20 s under the sanitizers); a quadratic
+  # setup step takes minutes there and hits its timeout.
+  test(name, exe, suite : suite, env : test_env,
+    timeout : {'codec' : 900, 'dense' : 120}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 
@@ -36,6 +40,36 @@ subdir('fuzz')
 
 if have_plugin
   gstcheck_dep = dependency('gstreamer-check-1.0', required : false)
+  # Under AddressSanitizer the plugin is instrumented, and GStreamer's own
+  # programs (gst-plugin-scanner, gst-inspect-1.0) can load it only with
+  # the sanitizer runtimes preloaded. Leak reports need the slow unwinder
+  # to see through GLib's frames, which the suppressions (lsan.supp) match;
+  # ubsan.supp names GStreamer's unaligned byte readers.
+  # This is set up for gcc, whose runtimes are shared libraries (clang
+  # links its own into each executable).
+  gst_sanitizer_env = {}
+  if get_option('b_sanitize').contains('address') and cc.get_id() != 'gcc'
+    warning('the GStreamer tests under the sanitizers are set up for gcc only')
+  elif get_option('b_sanitize').contains('address')
+    runtimes = ['asan']
+    if get_option('b_sanitize').contains('undefined')
+      runtimes += 'ubsan'
+    endif
+    preload = []
+    foreach rt : runtimes
+      preload += run_command(cc.cmd_array(), '-print-file-name=lib@0@.so'.format(rt),
+        check : true).stdout().strip()
+    endforeach
+    gst_sanitizer_env = {
+      'LD_PRELOAD' : ' '.join(preload),
+      'GST_PLUGIN_SCANNER' : meson.current_source_dir() / 'gst' / 'asan-scanner.sh',
+      'MW_GST_PLUGIN_SCANNER' : gst_dep.get_variable(pkgconfig : 'pluginscannerdir') / 'gst-plugin-scanner',
+      'LSAN_OPTIONS' : 'suppressions=' + meson.current_source_dir() / 'lsan.supp' +
+        ':fast_unwind_on_malloc=0:print_suppressions=0',
+      'UBSAN_OPTIONS' : 'suppressions=' + meson.current_source_dir() / 'ubsan.supp' +
+        ':halt_on_error=1:print_stacktrace=1',
+    }
+  endif
   subdir('gst')
   subdir('rtp')
   if have_renderer

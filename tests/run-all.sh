@@ -1,7 +1,9 @@
 #!/bin/sh
 # The whole test suite: a normal build with every test, then a build with
-# AddressSanitizer and UndefinedBehaviorSanitizer for the suites that feed
-# the decoder hostile input. Build trees: build/ and build-asan/.
+# AddressSanitizer and UndefinedBehaviorSanitizer that runs them again, the
+# plugin's included. Build trees: build/ and build-asan/. On the 2-core
+# machine the sanitizer half's tests take about 12 minutes, 3 of them the gst
+# suite.
 set -eu
 cd "$(dirname "$0")/.."
 
@@ -10,11 +12,20 @@ status=0
 ninja -C build
 meson test -C build --print-errorlogs --num-processes 2 || status=1
 
-[ -f build-asan/build.ninja ] || meson setup build-asan -Db_sanitize=address,undefined \
-    -Db_lundef=false -Dplugin=disabled -Dbuildtype=debug
+# The plugin is built and its gst-check tests run here too (tests/meson.build
+# preloads the sanitizer runtimes for GStreamer's own programs and points
+# the sanitizers at tests/lsan.supp and tests/ubsan.supp). Not here: the
+# renderer (OSMesa), and the rtp suite, whose live, timed tests are run by
+# the normal build.
+asan_opts="-Db_sanitize=address,undefined -Db_lundef=false -Dbuildtype=debug -Dplugin=auto -Drenderer=disabled"
+if [ -f build-asan/build.ninja ]; then
+  meson configure build-asan $asan_opts
+else
+  meson setup build-asan $asan_opts
+fi
 ninja -C build-asan
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    meson test -C build-asan --print-errorlogs --num-processes 2 || status=1
+    meson test -C build-asan --print-errorlogs --num-processes 2 --no-suite rtp || status=1
 
 # One closing line that any CI reader understands.
 python3 - build/meson-logs/testlog.json build-asan/meson-logs/testlog.json <<'PY'

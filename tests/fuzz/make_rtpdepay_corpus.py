@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes the seeds of fuzz_rtpdepay (tests/fuzz/corpus-rtpdepay/) from .mwv
+"""Writes the seeds of fuzz_rtpdepay (tests/fuzz/corpus/rtpdepay/) from .mwv
 files: each packet cut into X-MESHWAVE RTP payloads (doc/rtp.md section 3) as
 rtpmeshwavepay cuts them, in the input format fuzz_rtpdepay.c describes.
 
@@ -10,7 +10,7 @@ import struct
 import sys
 import zlib
 
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus-rtpdepay")
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus", "rtpdepay")
 
 
 def packets(path):

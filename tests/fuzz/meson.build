@@ -1,39 +1,45 @@
-# The decoder's fuzz target: always built into a replay driver that runs the
-# corpus and the past crashers; with -Dfuzzing=true (clang) also as a
-# libFuzzer binary: build/tests/fuzz/fuzz_decoder tests/fuzz/corpus
-replay = executable('fuzz_replay', 'fuzz_decoder.c', 'replay.c',
-  dependencies : [meshwave_dep])
-test('fuzz-replay', replay, args : [meson.current_source_dir() / 'corpus',
-  meson.current_source_dir() / 'crashers'], suite : 'robustness', timeout : 300)
-
-if get_option('fuzzing')
-  if cc.get_id() != 'clang'
-    error('-Dfuzzing=true needs clang: CC=clang meson setup ...')
-  endif
-  executable('fuzz_decoder', 'fuzz_decoder.c',
-    c_args : ['-fsanitize=fuzzer'], link_args : ['-fsanitize=fuzzer'],
-    dependencies : [meshwave_dep])
-endif
-
-# The RTP depayloader's payload parser and reassembly (plugin/
-# gstrtpmeshwavepayload.c, GLib only): replayed over corpus-rtpdepay/ (seeds
-# from make_rtpdepay_corpus.py); with -Dfuzzing=true also a libFuzzer binary:
-# build/tests/fuzz/fuzz_rtpdepay tests/fuzz/corpus-rtpdepay
+# Fuzz targets. Each is always built into a replay driver that runs its
+# corpus (corpus/NAME) and its past crashes (crashers/NAME) as the test
+# fuzz-replay-NAME; with -Dfuzzing=true (clang) also as a libFuzzer binary
+# fuzz_NAME. doc/fuzzing.md has the campaign commands.
+# Each target: name : [sources, c_args, dependencies besides meshwave].
+fs = import('fs')
+fuzz_targets = {
+  'decoder' : [['fuzz_decoder.c'], [], []],
+  'pc2' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'p\''], []],
+  'mdd' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'m\''], []],
+  'obj' : [['fuzz_reader.c'], ['-DFUZZ_FORMAT=\'o\''], []],
+  'roundtrip' : [['fuzz_roundtrip.c'], [], []],
+}
+# The RTP depayloader's payload parser and reassembly
+# (plugin/gstrtpmeshwavepayload.c, GLib only); seeds from
+# make_rtpdepay_corpus.py.
 fuzz_glib_dep = dependency('glib-2.0', required : false)
 if fuzz_glib_dep.found()
-  rtpdepay_sources = ['fuzz_rtpdepay.c',
-                      files('../../plugin/gstrtpmeshwavepayload.c')]
-  rtpdepay_inc = include_directories('../../plugin')
-  rtpdepay_replay = executable('fuzz_replay_rtpdepay', rtpdepay_sources,
-    'replay.c', include_directories : rtpdepay_inc,
-    dependencies : [meshwave_dep, fuzz_glib_dep])
-  test('fuzz-replay-rtpdepay', rtpdepay_replay,
-    args : [meson.current_source_dir() / 'corpus-rtpdepay'],
-    suite : ['robustness', 'rtp'], timeout : 120)
-  if get_option('fuzzing')
-    executable('fuzz_rtpdepay', rtpdepay_sources,
-      include_directories : rtpdepay_inc,
-      c_args : ['-fsanitize=fuzzer'], link_args : ['-fsanitize=fuzzer'],
-      dependencies : [meshwave_dep, fuzz_glib_dep])
-  endif
+  fuzz_targets += {'rtpdepay' : [['fuzz_rtpdepay.c', files('../../plugin/gstrtpmeshwavepayload.c')],
+                                 ['-I' + meson.project_source_root() / 'plugin'], [fuzz_glib_dep]]}
 endif
+
+if get_option('fuzzing') and cc.get_id() != 'clang'
+  error('-Dfuzzing=true needs clang: CC=clang meson setup ...')
+endif
+# The instrumented library calls into libFuzzer, which only the fuzz
+# executables link.
+if get_option('fuzzing') and get_option('b_lundef')
+  error('-Dfuzzing=true needs -Db_lundef=false')
+endif
+
+foreach name, t : fuzz_targets
+  replay = executable('fuzz_replay_' + name, t[0], 'replay.c', c_args : t[1],
+    dependencies : [meshwave_dep] + t[2])
+  replay_args = [meson.current_source_dir() / 'corpus' / name]
+  if fs.is_dir('crashers' / name)
+    replay_args += meson.current_source_dir() / 'crashers' / name
+  endif
+  test('fuzz-replay-' + name, replay, args : replay_args, suite : 'robustness',
+    timeout : 300)
+  if get_option('fuzzing')
+    executable('fuzz_' + name, t[0], c_args : t[1] + ['-fsanitize=fuzzer'],
+      link_args : ['-fsanitize=fuzzer'], dependencies : [meshwave_dep] + t[2])
+  endif
+endforeach
