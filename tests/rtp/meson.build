@@ -1,5 +1,5 @@
-# RTP tests (suite "rtp"): rtpmeshwavepay / rtpmeshwavedepay with GstHarness,
-# the depayloader's memory bound against a hostile sender,
+# RTP tests (suite "rtp"): rtpmeshwavepay / rtpmeshwavedepay with GstHarness
+# (the depayloader's memory bound against a hostile sender among them),
 # loss and late joiners through the whole chain, lip sync and PLI over
 # rtpbin on loopback UDP, narrow links, two RTSP viewers of
 # examples/rtsp-server.c, and the example scripts. Every socket is on
@@ -20,7 +20,6 @@ if have_rtp_elements and gstcheck_dep.found()
   rtp_tests = {
     'payload' : [120, false],
     'loss' : [300, false],
-    'reassembly' : [120, false],
     'rtpbin' : [300, true],
     'bandwidth' : [600, true],
   }
