@@ -24,8 +24,11 @@ else
   meson setup build-asan $asan_opts
 fi
 ninja -C build-asan
+# The sanitizers make every test about three times slower: so are the
+# timeouts (each is a bound only a hang should reach).
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    meson test -C build-asan --print-errorlogs --num-processes 2 --no-suite rtp || status=1
+    meson test -C build-asan --print-errorlogs --num-processes 2 --no-suite rtp \
+    --timeout-multiplier 3 || status=1
 
 # One closing line that any CI reader understands.
 python3 - build/meson-logs/testlog.json build-asan/meson-logs/testlog.json <<'PY'
