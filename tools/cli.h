@@ -13,6 +13,8 @@
 #include "meshwave/meshwave.h"
 #include "meshwave/simulate.h"
 
+#include "import.h"
+
 enum { CLI_OK = 0, CLI_FAIL = 1, CLI_USAGE = 2 };
 
 #if defined(__GNUC__)
@@ -71,6 +73,16 @@ int cli_parse_u32(const char *cmd, const char *flag, const char *s, uint32_t min
 int cli_parse_fps(const char *cmd, const char *flag, const char *s, uint32_t *num,
                   uint32_t *den);
 
+/* --fps for a scene: its sampling rate (a usage error when not a valid rate). */
+int cli_parse_scene_fps(const char *cmd, const char *s, import_opts *o);
+/* The help lines of --animation, --mesh and --fps for scene inputs. */
+#define SCENE_OPTIONS_HELP                                                                 \
+    "  --animation NAME|INDEX  a scene's clip to bake (default: the first; 'meshwave info'\n" \
+    "                        lists them)\n"                                                 \
+    "  --mesh NAME|INDEX     bake that mesh only (default: every mesh of the scene, merged)\n" \
+    "  --fps N               a scene's sampling rate (default: its clip's own, from the\n"  \
+    "                        spacing of its keys, 10..120; an MD2: 10)\n"
+
 /* ---- progress on a terminal only ---- */
 
 typedef struct cli_progress {
@@ -95,6 +107,12 @@ int cli_file_exists(const char *path);
 int cli_pattern_valid(const char *pattern);
 /* Formats a valid pattern with index; -1 when out is too small. */
 int cli_pattern_format(char *out, size_t size, const char *pattern, uint64_t index);
+/* Kinds the tool adds to the library's: a scene read through Assimp
+ * (import.h), and glTF, read as a scene and written by gltf_write.c. */
+#define CLI_FILE_SCENE ((mw_file_kind)0x100)
+#define CLI_FILE_GLTF ((mw_file_kind)0x101)
+/* 1 for either kind above. */
+int cli_kind_is_scene(mw_file_kind kind);
 /* The kind named by a path; "-" is MW_FILE_MWV unless hint says otherwise
  * (hint: NULL or "pc2", "mdd", "obj", "mwv"). */
 mw_file_kind cli_kind(const char *path, const char *hint);
@@ -185,6 +203,7 @@ typedef struct source_opts {
     int auto_topology;     /* else take NAME.obj beside a NAME.pc2 / NAME.mdd when it exists */
     uint64_t truncate;     /* .mwv: use only this many bytes; UINT64_MAX = all */
     int play;              /* .mwv: best effort (the "play" strategy) instead of "wait" */
+    import_opts scene;     /* a scene: the clip, the mesh and the rate */
 } source_opts;
 
 void source_default_opts(source_opts *o);
@@ -251,6 +270,8 @@ typedef struct sink {
     double fps;
     uint8_t *buf;
     uint64_t data_start; /* where frame 0 starts in the file */
+    float *frames;       /* glTF: every frame, written at the end */
+    uint64_t frames_cap;
     int failed;
 } sink;
 

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -369,11 +370,26 @@ mw_file_kind cli_kind(const char *path, const char *hint)
     }
     if (strcmp(path, "-") == 0)
         return MW_FILE_MWV;
-    return mw_file_kind_from_path(path);
+    mw_file_kind k = mw_file_kind_from_path(path);
+    if (k != MW_FILE_UNKNOWN)
+        return k;
+    const char *dot = strrchr(path, '.');
+    if (dot && (strcasecmp(dot, ".glb") == 0 || strcasecmp(dot, ".gltf") == 0))
+        return CLI_FILE_GLTF;
+    return import_claims(path) ? CLI_FILE_SCENE : MW_FILE_UNKNOWN;
+}
+
+int cli_kind_is_scene(mw_file_kind kind)
+{
+    return kind == CLI_FILE_SCENE || kind == CLI_FILE_GLTF;
 }
 
 const char *cli_kind_name(mw_file_kind kind)
 {
+    if (kind == CLI_FILE_SCENE)
+        return "scene";
+    if (kind == CLI_FILE_GLTF)
+        return "gltf";
     switch (kind) {
     case MW_FILE_PC2: return "pc2";
     case MW_FILE_MDD: return "mdd";
@@ -417,4 +433,13 @@ void cli_json_double(FILE *f, double v)
         fprintf(f, "%.9g", v);
     else
         fputs("null", f);
+}
+
+int cli_parse_scene_fps(const char *cmd, const char *s, import_opts *o)
+{
+    uint32_t num, den;
+    if (cli_parse_fps(cmd, "--fps", s, &num, &den) != CLI_OK)
+        return CLI_USAGE;
+    o->fps = (double)num / den;
+    return CLI_OK;
 }

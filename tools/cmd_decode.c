@@ -12,7 +12,8 @@ static const char decode_help[] =
     "\n"
     "Decodes a .mwv stream ('-' reads it from stdin) frame by frame into OUTPUT: a .pc2 or\n"
     ".mdd (NAME.obj with the topology and frame 0 is written beside it), an OBJ pattern\n"
-    "such as frames/%04d.obj (one file per frame, numbered from 0), or one .obj (frame 0).\n"
+    "such as frames/%04d.obj (one file per frame, numbered from 0), one .obj (frame 0), or\n"
+    "glTF 2.0 (.glb or .gltf: one morph target per frame, played by any glTF viewer).\n"
     "'-o -' writes a PC2 to stdout (--format mdd for MDD; no topology file then).\n"
     "\n"
     "  -o, --output FILE     where the frames go\n"
@@ -33,27 +34,34 @@ static const char decode_help[] =
 
 static const char convert_help[] =
     "usage: meshwave convert INPUT -o OUTPUT [--topology MESH.obj]\n"
+    "                        [--animation NAME|INDEX] [--mesh NAME|INDEX] [--fps N]\n"
     "\n"
     "Converts between .pc2, .mdd, OBJ sequences (a pattern such as frames/%04d.obj, numbered\n"
-    "from 0) and a single .obj (frame 0 only); a .mwv INPUT is decoded ('-' reads one from\n"
-    "stdin). A .pc2 or .mdd OUTPUT gets NAME.obj with the topology beside it when the input\n"
-    "has triangles. '-o -' writes a PC2 to stdout (--format mdd for MDD).\n"
+    "from 0), a single .obj (frame 0 only) and glTF 2.0 (.glb or .gltf, written as one\n"
+    "morph target per frame); a .mwv INPUT is decoded ('-' reads one from stdin), and a\n"
+    "scene (.fbx, .gltf, .glb, .dae, .x, .md2, .ms3d, .b3d... read through Assimp) is baked\n"
+    "to one position per vertex per frame. A .pc2 or .mdd OUTPUT gets NAME.obj with the\n"
+    "topology beside it when the input has triangles. '-o -' writes a PC2 to stdout\n"
+    "(--format mdd for MDD).\n"
     "To write a .mwv, use 'meshwave encode'. Outputs replace the old files only when the\n"
     "whole conversion succeeded; an OUTPUT that is the INPUT under any name is refused.\n"
     "\n"
     "  -o, --output FILE     where the frames go\n"
     "  --topology MESH.obj   the triangles (default: NAME.obj beside a NAME.pc2/NAME.mdd input)\n"
     "  --format pc2|mdd      the format of '-o -' (default pc2)\n"
+    SCENE_OPTIONS_HELP
     "  -v, --verbose         print what was written on stderr\n"
     "  -h, --help            show this help\n";
 
-enum { O_OUTPUT, O_TRUNCATE, O_STRATEGY, O_FORMAT, O_TOPOLOGY, O_VERBOSE, O_HELP };
+enum { O_OUTPUT, O_TRUNCATE, O_STRATEGY, O_FORMAT, O_TOPOLOGY, O_ANIMATION, O_MESH, O_FPS,
+       O_VERBOSE, O_HELP };
 
 /* One index space for both commands; an empty name is an option the command lacks. */
 static const cli_opt decode_opts[] = {
     [O_OUTPUT] = {"output", 'o', 1},     [O_TRUNCATE] = {"truncate", 0, 1},
     [O_STRATEGY] = {"strategy", 0, 1},   [O_FORMAT] = {"format", 0, 1},
-    [O_TOPOLOGY] = {"", 0, 1},
+    [O_TOPOLOGY] = {"", 0, 1},           [O_ANIMATION] = {"", 0, 1},
+    [O_MESH] = {"", 0, 1},               [O_FPS] = {"", 0, 1},
     [O_VERBOSE] = {"verbose", 'v', 0},   [O_HELP] = {"help", 'h', 0},
     {NULL, 0, 0},
 };
@@ -61,7 +69,8 @@ static const cli_opt decode_opts[] = {
 static const cli_opt convert_opts[] = {
     [O_OUTPUT] = {"output", 'o', 1},     [O_TRUNCATE] = {"", 0, 1},
     [O_STRATEGY] = {"", 0, 1}, [O_FORMAT] = {"format", 0, 1},
-    [O_TOPOLOGY] = {"topology", 0, 1},
+    [O_TOPOLOGY] = {"topology", 0, 1},   [O_ANIMATION] = {"animation", 0, 1},
+    [O_MESH] = {"mesh", 0, 1},           [O_FPS] = {"fps", 0, 1},
     [O_VERBOSE] = {"verbose", 'v', 0},   [O_HELP] = {"help", 'h', 0},
     {NULL, 0, 0},
 };
@@ -168,6 +177,11 @@ static int output_kind(const char *cmd, const char *output, const char *format,
     case MW_FILE_MWV:
         return cli_usage_error(cmd, "'%s': use 'meshwave encode' to write a .mwv", output);
     default:
+        if (*kind == CLI_FILE_GLTF)
+            return CLI_OK;
+        if (*kind == CLI_FILE_SCENE)
+            return cli_usage_error(cmd, "'%s': scenes go out as glTF only (.glb or .gltf)",
+                                   output);
         return cli_usage_error(cmd, "cannot tell the format of '%s' from its name", output);
     }
 }
@@ -194,6 +208,12 @@ static int run(int argc, char **argv, int is_decode)
         case O_OUTPUT: output = arg; break;
         case O_FORMAT: format = arg; break;
         case O_TOPOLOGY: topology = arg; break;
+        case O_ANIMATION: so.scene.animation = arg; break;
+        case O_MESH: so.scene.mesh = arg; break;
+        case O_FPS:
+            if (cli_parse_scene_fps(cmd, arg, &so.scene) != CLI_OK)
+                return CLI_USAGE;
+            break;
         case O_TRUNCATE:
             if (cli_parse_u64(cmd, "--truncate", arg, 0, UINT64_MAX - 1, &so.truncate) != CLI_OK)
                 return CLI_USAGE;

@@ -16,8 +16,9 @@ static const char encode_help[] =
     "                       [--order time|depth-first|progressive] [--segment FRAMES] [--effort 0|1]\n"
     "                       [--levels N] [--uniform-steps]\n"
     "\n"
-    "Compresses an animation (.pc2, .mdd, an OBJ pattern such as frames/%04d.obj, or a\n"
-    ".mwv, which is decoded first; '-' reads a .mwv from stdin) into a .mwv stream.\n"
+    "Compresses an animation (.pc2, .mdd, an OBJ pattern such as frames/%04d.obj, a .mwv,\n"
+    "which is decoded first, or a scene such as .fbx, .gltf, .dae, .x or .md2, whose clip is\n"
+    "baked through Assimp; '-' reads a .mwv from stdin) into a .mwv stream.\n"
     "'-o -' writes the stream to stdout.\n"
     "\n"
     "  -o, --output FILE     the .mwv to write, or '-' for stdout\n"
@@ -45,6 +46,10 @@ static const char encode_help[] =
     "                        overall error; time order, --rmse mode)\n"
     "  --packet-bytes N      aim for packets of about N bytes (default: about 16 a\n"
     "                        segment, between 1400 bytes and 64 KiB)\n"
+    "  --animation NAME|INDEX  a scene's clip (default: the first; 'meshwave info' lists them)\n"
+    "  --mesh NAME|INDEX     a scene's mesh to bake (default: every mesh, merged)\n"
+    "                        (--fps also sets a scene's sampling rate; default: its clip's\n"
+    "                        own, from the spacing of its keys, 10..120; an MD2: 10)\n"
     "  -v, --verbose         print the summary line even when stderr is not a terminal\n"
     "  -h, --help            show this help\n"
     "\n"
@@ -62,7 +67,8 @@ static const char encode_help[] =
 
 enum {
     O_OUTPUT, O_TOPOLOGY, O_FPS, O_RMSE, O_BPFV, O_PROFILE, O_PREFILTER, O_TOLERANCE,
-    O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_EFFORT, O_LEVELS, O_UNIFORM, O_VERBOSE, O_HELP
+    O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_EFFORT, O_LEVELS, O_UNIFORM, O_VERBOSE,
+    O_ANIMATION, O_MESH, O_HELP
 };
 
 static const cli_opt encode_opts[] = {
@@ -74,7 +80,8 @@ static const cli_opt encode_opts[] = {
     [O_ORDER] = {"order", 0, 1},       [O_SEGMENT] = {"segment", 0, 1},
     [O_PACKET] = {"packet-bytes", 0, 1}, [O_EFFORT] = {"effort", 0, 1},
     [O_LEVELS] = {"levels", 0, 1},     [O_UNIFORM] = {"uniform-steps", 0, 0},
-    [O_VERBOSE] = {"verbose", 'v', 0},
+    [O_VERBOSE] = {"verbose", 'v', 0}, [O_ANIMATION] = {"animation", 0, 1},
+    [O_MESH] = {"mesh", 0, 1},
     [O_HELP] = {"help", 'h', 0},       {NULL, 0, 0},
 };
 
@@ -207,6 +214,8 @@ int cmd_encode(int argc, char **argv)
 {
     const char *cmd = "encode";
     const char *input = NULL, *output = NULL, *topology = NULL;
+    source_opts so;
+    source_default_opts(&so);
     const char *profile = NULL, *prefilter = NULL, *order = NULL;
     const char *rmse = NULL, *bpfv = NULL, *tolerance = NULL, *keep = NULL, *step = NULL;
     const char *segment = NULL, *packet = NULL, *fps = NULL, *effort = NULL;
@@ -227,6 +236,8 @@ int cmd_encode(int argc, char **argv)
         case O_OUTPUT: output = arg; break;
         case O_TOPOLOGY: topology = arg; break;
         case O_FPS: fps = arg; break;
+        case O_ANIMATION: so.scene.animation = arg; break;
+        case O_MESH: so.scene.mesh = arg; break;
         case O_RMSE: rmse = arg; break;
         case O_BPFV: bpfv = arg; break;
         case O_PROFILE: profile = arg; break;
@@ -315,8 +326,8 @@ int cmd_encode(int argc, char **argv)
         return cli_usage_error(cmd, "refusing to write a binary stream to a terminal");
 
     double t0 = cli_now();
-    source_opts so;
-    source_default_opts(&so);
+    if (fps)
+        so.scene.fps = (double)fps_num / fps_den;
     so.topology = topology;
     so.auto_topology = 1;
     source src;

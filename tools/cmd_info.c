@@ -8,12 +8,14 @@
 #include "cli.h"
 
 static const char info_help[] =
-    "usage: meshwave info IN.mwv [--schedule] [--json]\n"
+    "usage: meshwave info IN.mwv|SCENE [--schedule] [--json]\n"
     "\n"
     "Prints what a .mwv stream holds ('-' reads it from stdin): vertices, triangles,\n"
     "frames, fps, profile, prefilter, order, segment length, the segments (each one's\n"
     "frames), bytes, bpfv (every byte of the file, topology included) and the packets\n"
-    "by type.\n"
+    "by type. On a scene (.fbx, .gltf, .dae, .x, .md2... read through Assimp) it lists the\n"
+    "clips (name, duration, frames at their own rate, channels) and the meshes (name,\n"
+    "vertices, triangles, bones, morph targets).\n"
     "\n"
     "  --schedule   also decode the stream and list, after each record, its end offset in\n"
     "               the file and how many frames are then complete\n"
@@ -111,8 +113,10 @@ int cmd_info(int argc, char **argv)
     }
     if (!input)
         return cli_usage_error(cmd, "missing IN.mwv");
+    if (cli_kind_is_scene(cli_kind(input, NULL)))
+        return import_info(input, json);
     if (cli_kind(input, NULL) != MW_FILE_MWV)
-        return cli_usage_error(cmd, "'%s' is not a .mwv", input);
+        return cli_usage_error(cmd, "'%s' is neither a .mwv nor a scene", input);
 
     int status = CLI_FAIL;
     mwv_reader rd;

@@ -2,6 +2,7 @@
  * Frame sinks: PC2 and MDD are written frame by frame (the header is fixed
  * up at the end when the frame count turned out different and the output
  * can seek), OBJ sequences one file per frame, and a single OBJ takes frame 0.
+ * glTF holds every frame, so it is kept in memory and written at the end.
  * Every file goes through cli_outputs: nothing replaces an old file before
  * the last frame is in.
  */
@@ -11,10 +12,50 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/types.h>
 #include <unistd.h>
 
 #include "cli.h"
+#include "gltf_write.h"
+
+/* glTF: one more frame in memory. */
+static int gltf_keep(sink *k, const float *xyz)
+{
+    size_t n = (size_t)k->num_vertices * 3;
+    if (k->written >= GLTF_MAX_FRAMES) {
+        cli_error("%s: glTF output takes at most %u frames", k->name, GLTF_MAX_FRAMES);
+        return CLI_FAIL;
+    }
+    if (k->written == k->frames_cap) {
+        uint64_t cap = k->frames_cap ? k->frames_cap * 2 : 64;
+        float *p = realloc(k->frames, (size_t)cap * n * sizeof(float));
+        if (!p) {
+            cli_error("%s: %s", k->name, mw_strerror(MW_ENOMEM));
+            return CLI_FAIL;
+        }
+        k->frames = p;
+        k->frames_cap = cap;
+    }
+    memcpy(k->frames + (size_t)k->written * n, xyz, n * sizeof(float));
+    k->written++;
+    return CLI_OK;
+}
+
+static int gltf_finish(sink *k)
+{
+    FILE *f;
+    const char *dot = strrchr(k->path, '.');
+    if (cli_outputs_add(&k->out, k->path, NULL, &f) != CLI_OK)
+        return CLI_FAIL;
+    int r = gltf_write(f, k->name, dot && strcasecmp(dot, ".glb") == 0, k->frames,
+                       k->num_vertices, k->written, k->triangles, k->num_triangles, k->fps);
+    if (fclose(f) != 0 && r == CLI_OK) {
+        cli_error("%s: write error: %s", k->name, strerror(errno));
+        r = CLI_FAIL;
+    }
+    return r;
+}
 
 /* Writes one frame with the triangles as an OBJ that replaces target at
  * sink_close. */
@@ -109,7 +150,7 @@ int sink_open(sink *k, const char *path, mw_file_kind kind, uint32_t num_vertice
                   (unsigned long long)frames, cli_kind_name(kind));
         return CLI_FAIL;
     }
-    if (kind == MW_FILE_OBJ || kind == MW_FILE_OBJ_SEQUENCE)
+    if (kind == MW_FILE_OBJ || kind == MW_FILE_OBJ_SEQUENCE || kind == CLI_FILE_GLTF)
         return CLI_OK;
     if (kind != MW_FILE_PC2 && kind != MW_FILE_MDD) {
         cli_error("%s: cannot write %s here", k->name, cli_kind_name(kind));
@@ -135,6 +176,10 @@ int sink_write(sink *k, const float *xyz)
 {
     if (k->failed)
         return CLI_FAIL;
+    if (k->kind == CLI_FILE_GLTF) {
+        k->failed = gltf_keep(k, xyz) != CLI_OK;
+        return k->failed ? CLI_FAIL : CLI_OK;
+    }
     if (k->kind == MW_FILE_OBJ || k->kind == MW_FILE_OBJ_SEQUENCE) {
         char name[4096];
         const char *out = k->path;
@@ -208,6 +253,10 @@ static int move_bytes(FILE *f, uint64_t from, uint64_t to, uint64_t len)
 int sink_close(sink *k, int ok)
 {
     int r = CLI_OK;
+    if (ok && !k->failed && k->kind == CLI_FILE_GLTF)
+        r = gltf_finish(k);
+    free(k->frames);
+    k->frames = NULL;
     if (ok && !k->failed && k->f && k->written != k->declared) {
         uint64_t old_start = k->data_start;
         if (!k->seekable) {

@@ -224,6 +224,23 @@ static int anim_open(source *s)
     return check_topology(s);
 }
 
+/* A scene, baked whole by the importer into the same mw_anim. */
+static int scene_open(source *s)
+{
+    if (s->opts.topology) {
+        cli_error("%s: --topology: a scene holds its own triangles", s->name);
+        return CLI_FAIL;
+    }
+    if (import_bake(&s->anim, s->path, &s->opts.scene) != CLI_OK)
+        return CLI_FAIL;
+    s->num_vertices = s->anim.num_vertices;
+    s->num_frames = s->anim.num_frames;
+    s->num_triangles = s->anim.num_triangles;
+    s->triangles = s->anim.triangles;
+    s->fps = s->anim.fps;
+    return CLI_OK;
+}
+
 static int anim_next(source *s, float *xyz)
 {
     if (s->produced >= s->anim.num_frames)
@@ -482,8 +499,10 @@ int source_open(source *s, const char *path, const source_opts *o)
     case MW_FILE_MWV:
         return mwv_open_source(s);
     default:
-        cli_error("%s: unknown file type (expected .pc2, .mdd, .obj, an OBJ pattern or .mwv)",
-                  s->name);
+        if (cli_kind_is_scene(s->kind))
+            return scene_open(s);
+        cli_error("%s: unknown file type (expected .pc2, .mdd, .obj, an OBJ pattern, .mwv or "
+                  "a scene such as .fbx, .gltf, .dae, .md2)", s->name);
         return CLI_FAIL;
     }
 }
@@ -520,7 +539,10 @@ int source_next(source *s, float *xyz)
         r = mwv_next_frame(s, xyz);
         break;
     default:
-        return -1;
+        if (!cli_kind_is_scene(s->kind))
+            return -1;
+        r = anim_next(s, xyz);
+        break;
     }
     return r == 1 ? check_finite(s, xyz) : r;
 }
