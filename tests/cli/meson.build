@@ -14,6 +14,7 @@ cli_tests = [
   'data',       # the shared cow sequence, when present (else skipped)
   'outputs',    # old files stay whole on every failure; output = input refused
   'checks',     # non-finite input, undefined metrics, --topology, setting bounds
+  'gltf',       # glTF output passes the Khronos validator and plays the frames
 ]
 
 if bash.found() and python3.found()
@@ -23,4 +24,13 @@ if bash.found() and python3.found()
       suite : 'cli', env : test_env, timeout : 300,
       workdir : meson.current_build_dir())
   endforeach
+endif
+
+# Scenes baked through Assimp against the files' own numbers (skipped
+# without Assimp or assimp-testmodels).
+if python3.found()
+  test('cli-scenes', python3,
+    args : [files('scenes.py'), meshwave_exe, meson.current_build_dir() / 'tmp-scenes'],
+    suite : 'cli', env : test_env, timeout : 300,
+    workdir : meson.current_build_dir())
 endif

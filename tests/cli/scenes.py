@@ -1,0 +1,359 @@
+#!/usr/bin/env python3
+"""Scenes baked through Assimp, checked against the files' own numbers.
+
+usage: scenes.py MESHWAVE TMPDIR
+
+The expected positions are worked out here, independently of meshwave: a
+small glTF 2.0 evaluator (accessors, node TRS, LINEAR animation samplers with
+slerp, skins, morph targets, as the glTF specification defines them) for
+simple_skin.gltf and AnimatedMorphCube.gltf, the keyframes of the MD2 file
+decoded from its header, and Assimp's own OBJ export (the `assimp` tool) of
+the FBX's rest pose. Exit 77 (skip) without Assimp in meshwave or without
+the assimp-testmodels files.
+"""
+import base64
+import json
+import math
+import os
+import struct
+import subprocess
+import sys
+
+MW, TMP = sys.argv[1], sys.argv[2]
+MODELS = os.environ.get("ASSIMP_MODELS", "/usr/share/assimp/models")
+SKIN = f"{MODELS}/glTF2/simple_skin/simple_skin.gltf"
+CUBE = f"{MODELS}/glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf"
+MD2 = f"{MODELS}/MD2/faerie.md2"
+FBX = f"{MODELS}/FBX/animation_with_skeleton.fbx"
+os.makedirs(TMP, exist_ok=True)
+
+
+def skip(why):
+    print(f"SKIP: {why}")
+    sys.exit(77)
+
+
+def fail(why):
+    print(f"FAIL: {why}")
+    sys.exit(1)
+
+
+def meshwave(*args, want=0):
+    r = subprocess.run([MW, *args], capture_output=True, text=True)
+    if r.returncode != want:
+        fail(f"meshwave {' '.join(args)}: exit {r.returncode}, expected {want}\n{r.stderr}")
+    return r
+
+
+def read_pc2(path):
+    with open(path, "rb") as f:
+        b = f.read()
+    if b[:12] != b"POINTCACHE2\0":
+        fail(f"{path}: not a PC2")
+    nv, = struct.unpack_from("<i", b, 16)
+    nf, = struct.unpack_from("<i", b, 28)
+    vals = struct.unpack_from(f"<{nv * nf * 3}f", b, 32)
+    return [[vals[(f * nv + v) * 3:(f * nv + v) * 3 + 3] for v in range(nv)] for f in range(nf)]
+
+
+# ---- a glTF 2.0 evaluator, from the specification ----
+
+COMP = {5120: "b", 5121: "B", 5122: "h", 5123: "H", 5125: "I", 5126: "f"}
+SIZE = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+
+
+def load_gltf(path):
+    with open(path) as f:
+        g = json.load(f)
+    bufs = []
+    for b in g["buffers"]:
+        uri = b["uri"]
+        if uri.startswith("data:"):
+            bufs.append(base64.b64decode(uri.split(",", 1)[1]))
+        else:
+            with open(os.path.join(os.path.dirname(path), uri), "rb") as f:
+                bufs.append(f.read())
+    g["_bufs"] = bufs
+    return g
+
+
+def accessor(g, i):
+    a = g["accessors"][i]
+    v = g["bufferViews"][a["bufferView"]]
+    fmt = COMP[a["componentType"]]
+    n = SIZE[a["type"]]
+    size = struct.calcsize(fmt)
+    stride = v.get("byteStride", size * n)
+    base = v.get("byteOffset", 0) + a.get("byteOffset", 0)
+    buf = g["_bufs"][v["buffer"]]
+    out = []
+    for k in range(a["count"]):
+        t = struct.unpack_from(f"<{n}{fmt}", buf, base + k * stride)
+        out.append(t if n > 1 else t[0])
+    return out
+
+
+def matmul(a, b):
+    return [[sum(a[i][k] * b[k][j] for k in range(4)) for j in range(4)] for i in range(4)]
+
+
+def apply(m, p):
+    return [m[i][0] * p[0] + m[i][1] * p[1] + m[i][2] * p[2] + m[i][3] for i in range(3)]
+
+
+def trs(t, q, s):
+    x, y, z, w = q  # glTF stores quaternions as (x, y, z, w)
+    r = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+    return [[r[i][j] * s[j] for j in range(3)] + [t[i]] for i in range(3)] + [[0, 0, 0, 1]]
+
+
+def node_matrix(n):
+    if "matrix" in n:
+        m = n["matrix"]  # column-major
+        return [[m[j * 4 + i] for j in range(4)] for i in range(4)]
+    return trs(n.get("translation", [0, 0, 0]), n.get("rotation", [0, 0, 0, 1]),
+               n.get("scale", [1, 1, 1]))
+
+
+def slerp(a, b, f):
+    d = sum(x * y for x, y in zip(a, b))
+    if d < 0:
+        b, d = [-x for x in b], -d
+    if d > 0.9995:
+        r = [x + f * (y - x) for x, y in zip(a, b)]
+    else:
+        th = math.acos(min(d, 1.0))
+        wa, wb = math.sin((1 - f) * th) / math.sin(th), math.sin(f * th) / math.sin(th)
+        r = [wa * x + wb * y for x, y in zip(a, b)]
+    n = math.sqrt(sum(x * x for x in r))
+    return [x / n for x in r]
+
+
+def sample(g, sampler, t, width):
+    times = accessor(g, sampler["input"])
+    vals = accessor(g, sampler["output"])
+    rows = [vals[i * width:(i + 1) * width] if width > 1 and not isinstance(vals[0], tuple)
+            else vals[i] for i in range(len(times))]
+    if t <= times[0]:
+        return list(rows[0]), None
+    if t >= times[-1]:
+        return list(rows[-1]), None
+    k = max(i for i in range(len(times)) if times[i] <= t)
+    f = (t - times[k]) / (times[k + 1] - times[k])
+    return list(rows[k]), (list(rows[k + 1]), f)
+
+
+def evaluate(g, t):
+    """World positions of every mesh instance at time t, in tree order."""
+    nodes = [dict(n) for n in g["nodes"]]
+    weights = {i: list(g["meshes"][n["mesh"]].get("weights", []))
+               for i, n in enumerate(nodes) if "mesh" in n}
+    anim = g["animations"][0]
+    for ch in anim["channels"]:
+        tgt = ch["target"]
+        s = anim["samplers"][ch["sampler"]]
+        n = tgt["node"]
+        width = len(weights.get(n, [])) if tgt["path"] == "weights" else 1
+        a, nxt = sample(g, s, t, width)
+        if nxt:
+            b, f = nxt
+            a = slerp(a, b, f) if tgt["path"] == "rotation" else \
+                [x + f * (y - x) for x, y in zip(a, b)]
+        if tgt["path"] == "weights":
+            weights[n] = a
+        else:
+            nodes[n][tgt["path"]] = a
+    world = {}
+
+    def walk(i, parent):
+        world[i] = matmul(parent, node_matrix(nodes[i]))
+        for c in nodes[i].get("children", []):
+            walk(c, world[i])
+    ident = [[1 if i == j else 0 for j in range(4)] for i in range(4)]
+    for r in g["scenes"][g.get("scene", 0)]["nodes"]:
+        walk(r, ident)
+    out = []
+    for i in sorted(world):
+        n = nodes[i]
+        if "mesh" not in n:
+            continue
+        for prim in g["meshes"][n["mesh"]]["primitives"]:
+            pos = [list(p) for p in accessor(g, prim["attributes"]["POSITION"])]
+            for w, tg in zip(weights[i], prim.get("targets", [])):
+                for p, d in zip(pos, accessor(g, tg["POSITION"])):
+                    for c in range(3):
+                        p[c] += w * d[c]
+            if "skin" in n:
+                skin = g["skins"][n["skin"]]
+                ibm = accessor(g, skin["inverseBindMatrices"])
+                jm = [matmul(world[j], [[m[c * 4 + r] for c in range(4)] for r in range(4)])
+                      for j, m in zip(skin["joints"], ibm)]
+                js = accessor(g, prim["attributes"]["JOINTS_0"])
+                ws = accessor(g, prim["attributes"]["WEIGHTS_0"])
+                for p, jj, ww in zip(pos, js, ws):
+                    acc = [0.0, 0.0, 0.0]
+                    for j, w in zip(jj, ww):
+                        if w:
+                            q = apply(jm[j], p)
+                            for c in range(3):
+                                acc[c] += w * q[c]
+                    out.append(acc)
+            else:
+                out.extend(apply(world[i], p) for p in pos)
+    return out
+
+
+def check_gltf(path, fps, label, tol):
+    g = load_gltf(path)
+    pc2 = f"{TMP}/{label}.pc2"
+    meshwave("convert", path, "-o", pc2, "--fps", str(fps))
+    frames = read_pc2(pc2)
+    end = max(max(accessor(g, s["input"])) for s in g["animations"][0]["samplers"])
+    if len(frames) != int(end * fps + 1e-6) + 1:
+        fail(f"{label}: {len(frames)} frames for {end} s at {fps} fps")
+    worst = moved = 0.0
+    first = evaluate(g, 0.0)
+    for f, got in enumerate(frames):
+        want = evaluate(g, f / fps)
+        if len(want) != len(got):
+            fail(f"{label}: {len(got)} vertices baked, {len(want)} in the file")
+        for v, (a, b) in enumerate(zip(got, want)):
+            d = max(abs(x - y) for x, y in zip(a, b))
+            if d > worst:
+                worst = d
+            if d > tol:
+                fail(f"{label}: frame {f} vertex {v}: baked {a}, expected {b}")
+            moved = max(moved, max(abs(x - y) for x, y in zip(b, first[v])))
+    if moved < 100 * tol:
+        fail(f"{label}: the reference does not move ({moved}): the test checks nothing")
+    print(f"{label}: {len(frames)} frames match the file's own numbers "
+          f"(max error {worst:.2e}, motion {moved:.3g})")
+
+
+# ---- MD2: keyframes decoded from the file ----
+
+def md2_keyframes(path):
+    with open(path, "rb") as f:
+        b = f.read()
+    h = struct.unpack_from("<4s16i", b, 0)
+    num_xyz, num_frames, ofs_frames, framesize = h[6], h[10], h[14], h[4]
+    frames = []
+    for k in range(num_frames):
+        o = ofs_frames + k * framesize
+        scale = struct.unpack_from("<3f", b, o)
+        trans = struct.unpack_from("<3f", b, o + 12)
+        vs = []
+        for v in range(num_xyz):
+            x, y, z, _ = struct.unpack_from("<4B", b, o + 40 + 4 * v)
+            vs.append(tuple(c * s + t for c, s, t in zip((x, y, z), scale, trans)))
+        frames.append(vs)
+    return frames
+
+
+def point_set(points, step):
+    return {tuple(round(c / step) for c in p) for p in points}
+
+
+def misses(points, grid, step):
+    """How many points have no point of grid within about step (the grid's
+    cells and their neighbours, so a value on a cell border finds its twin)."""
+    bad = 0
+    for p in points:
+        c = tuple(round(x / step) for x in p)
+        if not any((c[0] + i, c[1] + j, c[2] + k) in grid
+                   for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)):
+            bad += 1
+    return bad
+
+
+def check_md2():
+    keys = md2_keyframes(MD2)
+    pc2 = f"{TMP}/faerie.pc2"
+    meshwave("convert", MD2, "-o", pc2)
+    frames = read_pc2(pc2)
+    if len(frames) != len(keys):
+        fail(f"md2: {len(frames)} frames, the file has {len(keys)} keyframes")
+    # Assimp's MD2 loader turns Quake's z-up axes into y-up: (x, y, z) -> (x, z, -y).
+    step = 1e-3
+    distinct = 0
+    for k, (got, want) in enumerate(zip(frames, keys)):
+        want = [(x, z, -y) for x, y, z in want]
+        a, b = point_set(got, step), point_set(want, step)
+        bad = misses(got, b, step) + misses(want, a, step)
+        if bad:
+            fail(f"md2: frame {k}: {bad} positions differ from keyframe {k}")
+        distinct += k > 0 and b != point_set([(x, z, -y) for x, y, z in keys[k - 1]], step)
+    if distinct < len(keys) // 2:
+        fail("md2: the keyframes barely change: the test checks nothing")
+    print(f"md2: {len(frames)} frames match the file's keyframes")
+
+
+# ---- FBX: the rest pose at its bind time, and motion ----
+
+def check_fbx():
+    obj = f"{TMP}/fbx-rest.obj"
+    r = subprocess.run(["assimp", "export", FBX, obj], capture_output=True, text=True)
+    if r.returncode != 0:
+        fail(f"assimp export: {r.stderr}")
+    with open(obj) as f:
+        rest = [tuple(map(float, l.split()[1:4])) for l in f if l.startswith("v ")]
+    pc2 = f"{TMP}/fbx.pc2"
+    meshwave("convert", FBX, "-o", pc2)
+    frames = read_pc2(pc2)
+    lo = [min(p[c] for p in rest) for c in range(3)]
+    hi = [max(p[c] for p in rest) for c in range(3)]
+    diag = math.dist(lo, hi)
+    # Within about 1e-4 of the diagonal.
+    step = 1e-4 * diag
+    bad0 = misses(frames[0], point_set(rest, step), step)
+    if bad0:
+        fail(f"fbx: frame 0 (the bind time): {bad0} of {len(frames[0])} vertices are not "
+             f"at the rest pose Assimp exports")
+    moved = max(math.dist(a, b) for f in frames for a, b in zip(f, frames[0]))
+    if moved < 0.01 * diag:
+        fail(f"fbx: the mesh does not move ({moved} against a diagonal of {diag})")
+    print(f"fbx: frame 0 is the rest pose; vertices move up to {moved / diag:.3f} diagonals")
+
+
+def check_bad():
+    bad = f"{TMP}/garbage.fbx"
+    with open(bad, "wb") as f:
+        f.write(bytes((i * 97 + 13) % 256 for i in range(4096)))
+    cut = f"{TMP}/cut.fbx"
+    with open(FBX, "rb") as f, open(cut, "wb") as o:
+        o.write(f.read()[:20000])
+    for path in (bad, cut):
+        r = meshwave("encode", path, "-o", f"{TMP}/bad.mwv", want=1)
+        if os.path.basename(path) not in r.stderr or "\n" in r.stderr.strip():
+            fail(f"{path}: expected one line naming the file, got: {r.stderr!r}")
+        if os.path.exists(f"{TMP}/bad.mwv"):
+            fail(f"{path}: an output was left behind")
+    r = meshwave("encode", f"{MODELS}/MS3D/Wuson.ms3d", "-o", f"{TMP}/bad.mwv", want=1)
+    if "no animation" not in r.stderr:
+        fail(f"a static file: {r.stderr!r}")
+    r = meshwave("encode", SKIN, "-o", f"{TMP}/bad.mwv", "--animation", "nope", want=1)
+    if "no animation 'nope'" not in r.stderr:
+        fail(f"an unknown clip: {r.stderr!r}")
+    print("bad input: one clear line, exit 1, no output")
+
+
+def main():
+    if not all(os.path.exists(p) for p in (SKIN, CUBE, MD2, FBX)):
+        skip(f"assimp-testmodels is not installed under {MODELS}")
+    r = subprocess.run([MW, "info", SKIN], capture_output=True, text=True)
+    if "without Assimp" in r.stderr:
+        skip("meshwave was built without Assimp")
+    if r.returncode != 0 or "clips: 1" not in r.stdout or "10 vertices" not in r.stdout:
+        fail(f"info on simple_skin.gltf: {r.stdout}{r.stderr}")
+    check_gltf(SKIN, 10, "simple_skin", 1e-5)
+    check_gltf(CUBE, 30, "morph_cube", 1e-5)
+    check_md2()
+    if subprocess.run(["sh", "-c", "command -v assimp"], capture_output=True).returncode:
+        skip("the assimp tool (assimp-utils) is missing for the FBX rest pose")
+    check_fbx()
+    check_bad()
+
+
+main()
