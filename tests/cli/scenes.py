@@ -15,6 +15,7 @@ import base64
 import json
 import math
 import os
+import random
 import struct
 import subprocess
 import sys
@@ -339,21 +340,148 @@ def check_bad():
     print("bad input: one clear line, exit 1, no output")
 
 
+def check_broken_assets():
+    """Assimp's own broken test files: each refused with a message or read."""
+    d = f"{MODELS}/glTF2"
+    names = ["IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf",
+             "RecursiveNodes/RecursiveNodes.gltf", "IncorrectVertexArrays/Cube.gltf",
+             "MissingBin/BoxTextured.gltf", "TestNoRootNode/NoScene.gltf",
+             "TestNoRootNode/SceneWithoutNodes.gltf"] + \
+            [f"wrongTypes/bad{k}.gltf" for k in ("Array", "Extension", "Number", "Object",
+                                                 "String", "Uint")]
+    n = 0
+    for name in names:
+        if not os.path.exists(f"{d}/{name}"):
+            continue
+        for cmd in (["info", f"{d}/{name}"], ["convert", f"{d}/{name}", "-o", f"{TMP}/b.pc2"]):
+            r = subprocess.run([MW, *cmd], capture_output=True, text=True, timeout=120)
+            if r.returncode not in (0, 1) or (r.returncode == 1 and
+                                              not r.stderr.startswith("meshwave: ")):
+                fail(f"meshwave {' '.join(cmd)}: exit {r.returncode}: {r.stderr[:300]}")
+        n += 1
+    print(f"broken assets: {n} of Assimp's broken glTF files refused or read cleanly")
+
+
+def write_two_meshes(path):
+    """A glTF of two meshes on two nodes, the second one moving: the merge
+    and --mesh are checked against the evaluator above."""
+    tri = [0, 0, 0, 1, 0, 0, 0, 1, 0]
+    quad = [0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1]
+    times = [0.0, 1.0]
+    moves = [0, 0, 0, 0.5, 2.0, -1.0]
+    idx = [0, 1, 2, 0, 2, 3]
+    blob = struct.pack(f"<{len(tri)}f", *tri) + struct.pack(f"<{len(quad)}f", *quad) + \
+        struct.pack("<2f", *times) + struct.pack("<6f", *moves) + struct.pack("<6H", *idx)
+    views, off = [], 0
+    for n in (36, 48, 8, 24, 12):
+        views.append({"buffer": 0, "byteOffset": off, "byteLength": n})
+        off += n
+    g = {
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"children": [1, 2]}, {"mesh": 0, "translation": [3, 0, 0]},
+                  {"mesh": 1, "rotation": [0, 0.6, 0, 0.8]}],
+        "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0},
+                                                   "indices": 5}]},
+                   {"name": "quad", "primitives": [{"attributes": {"POSITION": 1},
+                                                    "indices": 4}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+             "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [0, 0, 1], "max": [1, 1, 1]},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR",
+             "min": [0], "max": [1]},
+            {"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"},
+            {"bufferView": 4, "componentType": 5123, "count": 6, "type": "SCALAR"},
+            {"bufferView": 4, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+        "bufferViews": views,
+        "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(blob).decode()}],
+        "animations": [{"name": "slide", "channels": [{"sampler": 0, "target": {
+            "node": 2, "path": "translation"}}], "samplers": [{"input": 2, "output": 3}]}],
+    }
+    with open(path, "w") as f:
+        json.dump(g, f)
+    return load_gltf(path)
+
+
+def check_merge_and_pick():
+    path = f"{TMP}/two.gltf"
+    g = write_two_meshes(path)
+    fps = 8
+    for args, pick, label in (([], slice(0, 7), "merged"), (["--mesh", "quad"], slice(3, 7),
+                              "--mesh quad"), (["--mesh", "0"], slice(0, 3), "--mesh 0"),
+                              (["--animation", "slide"], slice(0, 7), "--animation slide"),
+                              (["--animation", "0"], slice(0, 7), "--animation 0")):
+        meshwave("convert", path, "-o", f"{TMP}/two.pc2", "--fps", str(fps), *args)
+        frames = read_pc2(f"{TMP}/two.pc2")
+        if len(frames) != fps + 1:
+            fail(f"two meshes, {label}: {len(frames)} frames, expected {fps + 1}")
+        for f, got in enumerate(frames):
+            want = evaluate(g, f / fps)[pick]
+            if len(got) != len(want) or any(max(abs(x - y) for x, y in zip(a, b)) > 1e-5
+                                            for a, b in zip(got, want)):
+                fail(f"two meshes, {label}: frame {f}: baked {got}, expected {want}")
+    r = meshwave("convert", path, "-o", f"{TMP}/two.pc2", "--mesh", "nope", want=1)
+    if "no mesh 'nope'" not in r.stderr:
+        fail(f"--mesh nope: {r.stderr!r}")
+    print("two meshes: merged, --mesh by name and index, --animation by name and index")
+
+
+def check_hostile():
+    """Cut and damaged copies of each asset: exit 0 or 1 with a message, never
+    a crash (a signal) or a hang (the timeout)."""
+    rnd = random.Random(19)
+    n = 0
+    for path in (SKIN, CUBE, MD2, FBX, f"{MODELS}/X/anim_test.x"):
+        with open(path, "rb") as f:
+            data = f.read()
+        ext = os.path.splitext(path)[1]
+        for i in range(16):
+            b = bytearray(data)
+            if i < 6:
+                b = b[:len(b) * i // 6 + rnd.randrange(16)]
+            else:
+                for _ in range(i):
+                    b[rnd.randrange(len(b))] = rnd.randrange(256)
+            q = f"{TMP}/hostile{ext}"
+            with open(q, "wb") as f:
+                f.write(b)
+            r = subprocess.run([MW, "convert", q, "-o", f"{TMP}/hostile.pc2"],
+                               capture_output=True, text=True, timeout=120)
+            if r.returncode not in (0, 1) or (r.returncode == 1 and
+                                              not r.stderr.startswith("meshwave: ")):
+                keep = f"{TMP}/crash-{n}{ext}"
+                os.replace(q, keep)
+                fail(f"{path}, copy {i} (kept as {keep}): exit {r.returncode}: {r.stderr[:300]}")
+            n += 1
+    print(f"hostile input: {n} cut or damaged files, each refused or read, none crashed")
+
+
 def main():
     if not all(os.path.exists(p) for p in (SKIN, CUBE, MD2, FBX)):
         skip(f"assimp-testmodels is not installed under {MODELS}")
     r = subprocess.run([MW, "info", SKIN], capture_output=True, text=True)
     if "without Assimp" in r.stderr:
-        skip("meshwave was built without Assimp")
+        # What a build without Assimp must say, on every command.
+        for args in (["encode", FBX, "-o", f"{TMP}/x.mwv"], ["convert", MD2, "-o",
+                                                            f"{TMP}/x.pc2"]):
+            r = meshwave(*args, want=1)
+            if "without Assimp" not in r.stderr:
+                fail(f"meshwave {' '.join(args)}: {r.stderr!r}")
+        skip("meshwave was built without Assimp (its messages checked)")
     if r.returncode != 0 or "clips: 1" not in r.stdout or "10 vertices" not in r.stdout:
         fail(f"info on simple_skin.gltf: {r.stdout}{r.stderr}")
     check_gltf(SKIN, 10, "simple_skin", 1e-5)
     check_gltf(CUBE, 30, "morph_cube", 1e-5)
     check_md2()
+    check_merge_and_pick()
+    check_bad()
+    check_broken_assets()
+    check_hostile()
     if subprocess.run(["sh", "-c", "command -v assimp"], capture_output=True).returncode:
         skip("the assimp tool (assimp-utils) is missing for the FBX rest pose")
     check_fbx()
-    check_bad()
 
 
 main()
