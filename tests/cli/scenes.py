@@ -27,6 +27,10 @@ CUBE = f"{MODELS}/glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphC
 MD2 = f"{MODELS}/MD2/faerie.md2"
 FBX = f"{MODELS}/FBX/animation_with_skeleton.fbx"
 os.makedirs(TMP, exist_ok=True)
+# Under LeakSanitizer, leaks inside Assimp itself are not the tool's.
+SUPP = os.path.join(os.path.dirname(os.path.abspath(__file__)), "lsan-assimp.supp")
+os.environ["LSAN_OPTIONS"] = ":".join(
+    x for x in (os.environ.get("LSAN_OPTIONS", ""), f"suppressions={SUPP}") if x)
 
 
 def skip(why):
