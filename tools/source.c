@@ -207,6 +207,16 @@ static int cache_next(source *s, float *xyz)
 
 /* ---- OBJ and OBJ sequences, read whole ---- */
 
+/* The counts of a whole animation read into s->anim. */
+static void take_anim(source *s)
+{
+    s->num_vertices = s->anim.num_vertices;
+    s->num_frames = s->anim.num_frames;
+    s->num_triangles = s->anim.num_triangles;
+    s->triangles = s->anim.triangles;
+    s->fps = s->anim.fps;
+}
+
 static int anim_open(source *s)
 {
     mw_io_error err;
@@ -216,11 +226,7 @@ static int anim_open(source *s)
         cli_error("%s", err.message[0] ? err.message : mw_strerror(e));
         return CLI_FAIL;
     }
-    s->num_vertices = s->anim.num_vertices;
-    s->num_frames = s->anim.num_frames;
-    s->num_triangles = s->anim.num_triangles;
-    s->triangles = s->anim.triangles;
-    s->fps = s->anim.fps;
+    take_anim(s);
     return check_topology(s);
 }
 
@@ -233,11 +239,7 @@ static int scene_open(source *s)
     }
     if (import_bake(&s->anim, s->path, &s->opts.scene) != CLI_OK)
         return CLI_FAIL;
-    s->num_vertices = s->anim.num_vertices;
-    s->num_frames = s->anim.num_frames;
-    s->num_triangles = s->anim.num_triangles;
-    s->triangles = s->anim.triangles;
-    s->fps = s->anim.fps;
+    take_anim(s);
     return CLI_OK;
 }
 

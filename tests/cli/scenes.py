@@ -344,6 +344,12 @@ def check_bad():
     print("bad input: one clear line, exit 1, no output")
 
 
+def refused_or_read(args):
+    """Runs meshwave: exit 0, or 1 with its message; never a signal or a hang."""
+    r = subprocess.run([MW, *args], capture_output=True, text=True, timeout=120)
+    return r.returncode == 0 or (r.returncode == 1 and r.stderr.startswith("meshwave: ")), r
+
+
 def check_broken_assets():
     """Assimp's own broken test files: each refused with a message or read."""
     d = f"{MODELS}/glTF2"
@@ -358,9 +364,8 @@ def check_broken_assets():
         if not os.path.exists(f"{d}/{name}"):
             continue
         for cmd in (["info", f"{d}/{name}"], ["convert", f"{d}/{name}", "-o", f"{TMP}/b.pc2"]):
-            r = subprocess.run([MW, *cmd], capture_output=True, text=True, timeout=120)
-            if r.returncode not in (0, 1) or (r.returncode == 1 and
-                                              not r.stderr.startswith("meshwave: ")):
+            ok, r = refused_or_read(cmd)
+            if not ok:
                 fail(f"meshwave {' '.join(cmd)}: exit {r.returncode}: {r.stderr[:300]}")
         n += 1
     print(f"broken assets: {n} of Assimp's broken glTF files refused or read cleanly")
@@ -451,10 +456,8 @@ def check_hostile():
             q = f"{TMP}/hostile{ext}"
             with open(q, "wb") as f:
                 f.write(b)
-            r = subprocess.run([MW, "convert", q, "-o", f"{TMP}/hostile.pc2"],
-                               capture_output=True, text=True, timeout=120)
-            if r.returncode not in (0, 1) or (r.returncode == 1 and
-                                              not r.stderr.startswith("meshwave: ")):
+            ok, r = refused_or_read(["convert", q, "-o", f"{TMP}/hostile.pc2"])
+            if not ok:
                 keep = f"{TMP}/crash-{n}{ext}"
                 os.replace(q, keep)
                 fail(f"{path}, copy {i} (kept as {keep}): exit {r.returncode}: {r.stderr[:300]}")
