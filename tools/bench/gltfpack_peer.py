@@ -8,7 +8,8 @@ What a meshoptimizer user would do: `meshwave convert INPUT.pc2 -o x.glb`
 row gives the packed file's bytes and bpfv (every byte, like meshwave's) and
 its error, measured by `meshwave compare` against INPUT: the frames are read
 back from gltfpack's output without -cc (the same quantization; -cc adds
-meshopt's lossless compression on top), as a viewer plays them at the
+meshopt's compression, lossless on quantized positions: this script does not
+decode it to check), as a viewer plays them at the
 input's frame times, with gltfpack's vertices matched back to the input's
 (gltfpack reorders and merges them).
 """
