@@ -570,9 +570,12 @@ static double clip_rate(const struct aiAnimation *a)
     return r < 10.0 ? 10.0 : r > 120.0 ? 120.0 : r;
 }
 
+/* Frames from 0 to seconds, both included; a duration a float rounding short
+ * of a whole frame (4.19999 s at 30 fps, from keys in float milliseconds)
+ * still gets its last frame. */
 static uint64_t frames_for(double seconds, double fps)
 {
-    double n = floor(seconds * fps + 1e-6) + 1.0;
+    double n = floor(seconds * fps + 1e-3) + 1.0;
     return n > (double)MAX_FRAMES ? (uint64_t)MAX_FRAMES + 1 : (uint64_t)n;
 }
 

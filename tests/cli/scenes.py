@@ -216,7 +216,7 @@ def check_gltf(path, fps, label, tol):
     meshwave("convert", path, "-o", pc2, "--fps", str(fps))
     frames = read_pc2(pc2)
     end = max(max(accessor(g, s["input"])) for s in g["animations"][0]["samplers"])
-    if len(frames) != int(end * fps + 1e-6) + 1:
+    if len(frames) != int(end * fps + 1e-3) + 1:
         fail(f"{label}: {len(frames)} frames for {end} s at {fps} fps")
     worst = moved = 0.0
     first = evaluate(g, 0.0)
@@ -414,6 +414,47 @@ def write_two_meshes(path):
     return load_gltf(path)
 
 
+def check_info(path, label):
+    """info --json against the glTF's own numbers: clip name and duration,
+    the rate from the smallest step between keys (kept within 10..120 fps),
+    the frame count, the mesh's vertices, triangles and targets."""
+    g = load_gltf(path)
+    j = json.loads(meshwave("info", path, "--json").stdout)
+    anim = g["animations"][0]
+    times = sorted({t for s in anim["samplers"] for t in accessor(g, s["input"])})
+    gap = min(b - a for a, b in zip(times, times[1:]))
+    fps = min(max(round(1 / gap, 3), 10), 120)
+    clip = j["clips"][0]
+    if clip["name"] != anim.get("name", "") or abs(clip["duration"] - times[-1]) > 1e-4 or \
+            abs(clip["fps"] - fps) > 1e-3 or clip["frames"] != int(times[-1] * fps + 1e-3) + 1:
+        fail(f"{label}: info says {clip}; the file: {anim.get('name')}, {times[-1]} s, "
+             f"keys every {gap} s")
+    prim = g["meshes"][0]["primitives"][0]
+    mesh = j["meshes"][0]
+    want = (g["accessors"][prim["attributes"]["POSITION"]]["count"],
+            g["accessors"][prim["indices"]]["count"] // 3, len(prim.get("targets", [])))
+    if (mesh["vertices"], mesh["triangles"], mesh["morph_targets"]) != want:
+        fail(f"{label}: info says {mesh}; the file: {want}")
+    print(f"{label}: info lists the clip and the mesh as the file has them")
+
+
+def check_md2_resampled():
+    """--fps 20 on a 10 fps MD2: even frames are the keyframes (checked
+    against the file above), odd ones halfway between."""
+    keys = read_pc2(f"{TMP}/faerie.pc2")
+    meshwave("convert", MD2, "-o", f"{TMP}/faerie20.pc2", "--fps", "20")
+    frames = read_pc2(f"{TMP}/faerie20.pc2")
+    if len(frames) != 2 * len(keys) - 1:
+        fail(f"md2 at 20 fps: {len(frames)} frames for {len(keys)} keyframes")
+    for f, got in enumerate(frames):
+        a, b = keys[f // 2], keys[min(f // 2 + 1, len(keys) - 1)]
+        for v in range(len(got)):
+            want = a[v] if f % 2 == 0 else [(x + y) / 2 for x, y in zip(a[v], b[v])]
+            if max(abs(x - y) for x, y in zip(got[v], want)) > 1e-4:
+                fail(f"md2 at 20 fps: frame {f} vertex {v}: {got[v]}, expected {want}")
+    print("md2 at 20 fps: keyframes and their midpoints")
+
+
 def check_merge_and_pick():
     path = f"{TMP}/two.gltf"
     g = write_two_meshes(path)
@@ -482,6 +523,9 @@ def main():
     check_gltf(SKIN, 10, "simple_skin", 1e-5)
     check_gltf(CUBE, 30, "morph_cube", 1e-5)
     check_md2()
+    check_md2_resampled()
+    check_info(SKIN, "simple_skin")
+    check_info(CUBE, "morph_cube")
     check_merge_and_pick()
     check_bad()
     check_broken_assets()
