@@ -358,8 +358,18 @@ static int collect_instances(baker *b, const char *want)
             in->first = b->num_vertices;
             in->bone_node = NULL;
             b->num_vertices += m->mNumVertices;
-            for (unsigned f = 0; f < m->mNumFaces; f++)
-                b->num_triangles += m->mFaces[f].mNumIndices == 3;
+            for (unsigned f = 0; f < m->mNumFaces; f++) {
+                const struct aiFace *fc = &m->mFaces[f];
+                if (fc->mNumIndices != 3)
+                    continue; /* points and lines have no surface */
+                if (!fc->mIndices || fc->mIndices[0] >= m->mNumVertices ||
+                    fc->mIndices[1] >= m->mNumVertices || fc->mIndices[2] >= m->mNumVertices) {
+                    cli_error("%s: mesh '%s': face %u names a vertex beyond its %u", b->name,
+                              ai_name(&m->mName), f, m->mNumVertices);
+                    return CLI_FAIL;
+                }
+                b->num_triangles++;
+            }
             if (m->mNumBones) {
                 in->bone_node = malloc(m->mNumBones * sizeof(int));
                 if (!in->bone_node) {
@@ -529,12 +539,10 @@ static void fill_triangles(const baker *b, uint32_t *tri)
         const struct aiMesh *m = b->sc->mMeshes[b->inst[i].mesh];
         for (unsigned f = 0; f < m->mNumFaces; f++) {
             const struct aiFace *fc = &m->mFaces[f];
-            if (fc->mNumIndices != 3 || !fc->mIndices)
-                continue; /* points and lines have no surface */
-            for (int c = 0; c < 3; c++) {
-                unsigned v = fc->mIndices[c];
-                tri[t++] = b->inst[i].first + (v < m->mNumVertices ? v : 0);
-            }
+            if (fc->mNumIndices != 3)
+                continue; /* as counted, and checked, by collect_instances */
+            for (int c = 0; c < 3; c++)
+                tri[t++] = b->inst[i].first + fc->mIndices[c];
         }
     }
 }
