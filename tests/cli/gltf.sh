@@ -32,6 +32,13 @@ if [ -f "$CUBE" ] && "$MW" info "$CUBE" >/dev/null 2>&1; then
     node "$JS" "$V" "$T/cube.glb" || fail "cube.glb does not validate"
 fi
 
+# What we write, read back through Assimp (another glTF reader), is the input.
+if "$MW" info "$T/raw.glb" >/dev/null 2>&1; then
+    run 0 "$MW" convert "$T/raw.glb" -o "$T/back.pc2"
+    run 0 "$MW" compare "$T/cloth.pc2" "$T/back.pc2" --json
+    check "$T/out" 'j["frames"] == 40 and j["max_diag"] < 1e-6' "raw.glb read back through Assimp"
+fi
+
 # A failed glTF write leaves the old file whole.
 echo old >"$T/keep.glb"
 run 1 "$MW" decode "$T/missing.mwv" -o "$T/keep.glb"
