@@ -7,12 +7,22 @@
  * Max write it) or MDD, and outputs one raw frame (`model/x-raw-mesh`) per
  * cached sample. Point caches hold only positions, so the triangles come
  * from an OBJ named by #GstMeshCacheParse:topology, whose vertex count must
- * match the cache. Without it the frames have no triangles (a point cloud).
- * The topology goes downstream as the sticky `meshwave-topology` event, after
- * the caps and before the first frame.
+ * match the cache. Without the property, the parser reads `NAME.obj` beside
+ * `NAME.pc2` (or `NAME.mdd`) as the CLI does, when upstream answers the URI
+ * query with a local file (filesrc does); with no such file, a WARNING says
+ * that the frames have no triangles (a point cloud). The topology goes
+ * downstream as the sticky `meshwave-topology` event, after the caps and
+ * before the first frame.
  *
  * The format is detected from the header: the PC2 magic, otherwise an MDD
- * header whose counts are consistent with the file.
+ * header whose counts are consistent with the file. Typefinders register
+ * `application/x-pc2` (the magic "POINTCACHE2\0", version 1) and
+ * `application/x-mdd`; MDD has no magic, so that one is at rank marginal and
+ * says only "likely", for a file whose length is exactly what its two counts
+ * announce, with finite, non-decreasing times. The parser is at rank
+ * primary, so decodebin and gst-play-1.0 play a point cache.
+ * A seek with a negative rate is refused (reverse playback is not
+ * supported).
  * #GstMeshCacheParse:format forces one. The frame rate comes from the MDD
  * sample times when they are uniform, else from #GstMeshCacheParse:framerate;
  * PC2 files do not record one. Timestamps are frame number times frame
@@ -26,6 +36,9 @@
  * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology=cow.obj ! \
  *     meshrender ! videoconvert ! autovideosink
  * ]| Plays the cow animation.
+ * |[
+ * gst-play-1.0 cow.pc2
+ * ]| Plays it too, with cow.obj beside cow.pc2.
  * |[
  * gst-launch-1.0 filesrc location=walk.mdd ! meshcacheparse ! \
  *     meshcacheenc format=pc2 ! filesink location=walk.pc2
@@ -153,15 +166,19 @@ static const GstMeshField fields[] = {
 };
 
 G_DEFINE_TYPE (GstMeshCacheParse, gst_mesh_cache_parse, GST_TYPE_BASE_PARSE)
-GST_ELEMENT_REGISTER_DEFINE (meshcacheparse, "meshcacheparse", GST_RANK_NONE,
-    GST_TYPE_MESH_CACHE_PARSE)
+/* Primary: the only parser for these types, so decodebin plugs it. */
+GST_ELEMENT_REGISTER_DEFINE (meshcacheparse, "meshcacheparse",
+    GST_RANK_PRIMARY, GST_TYPE_MESH_CACHE_PARSE)
 
-/* Point caches usually come from filesrc without caps; accept anything and
- * judge by the header. */
+/* The types meshcacheenc writes and the typefinders below find. A filesrc
+ * without caps links too; either way the header decides. */
+#define PC2_MEDIA_TYPE "application/x-pc2"
+#define MDD_MEDIA_TYPE "application/x-mdd"
+
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK,
     GST_PAD_ALWAYS,
-    GST_STATIC_CAPS_ANY);
+    GST_STATIC_CAPS (PC2_MEDIA_TYPE "; " MDD_MEDIA_TYPE));
 
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC,
@@ -184,6 +201,121 @@ gst_mesh_cache_parse_reset (GstMeshCacheParse * self)
   self->frames_seen = 0;
 }
 
+/* Reads the triangles from the OBJ at path. A failure is an ERROR message
+ * when fatal, else a WARNING (the frames then go out without triangles). */
+static gboolean
+gst_mesh_cache_parse_load_topology (GstMeshCacheParse * self,
+    const gchar * path, gboolean fatal)
+{
+  mw_anim anim;
+  mw_io_error ioerr;
+  int err;
+
+  memset (&anim, 0, sizeof (anim));
+  memset (&ioerr, 0, sizeof (ioerr));
+  err = mw_anim_read (&anim, path, NULL, NULL, &ioerr);
+  if (err != MW_OK) {
+    if (fatal)
+      GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
+          ("Could not read the topology \"%s\".", path),
+          ("%s (%s)", ioerr.message, mw_strerror (err)));
+    else
+      GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ,
+          ("Could not read the topology \"%s\" beside the point cache; "
+              "the frames have no triangles.", path),
+          ("%s (%s)", ioerr.message, mw_strerror (err)));
+    mw_anim_free (&anim);
+    return FALSE;
+  }
+  if (anim.num_vertices < 1 || anim.num_vertices > GST_MESH_MAX_VERTICES
+      || anim.num_triangles > GST_MESH_MAX_TRIANGLES) {
+    if (fatal)
+      GST_ELEMENT_ERROR (self, STREAM, FORMAT,
+          ("The topology \"%s\" has %u vertices and %u triangles, which is "
+              "out of range.", path, anim.num_vertices, anim.num_triangles),
+          (NULL));
+    else
+      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+          ("The topology \"%s\" beside the point cache has %u vertices and "
+              "%u triangles, which is out of range; the frames have no "
+              "triangles.", path, anim.num_vertices, anim.num_triangles),
+          (NULL));
+    mw_anim_free (&anim);
+    return FALSE;
+  }
+  self->topo_vertices = anim.num_vertices;
+  self->topo_triangles = anim.num_triangles;
+  g_clear_pointer (&self->triangles, g_free);
+  if (anim.num_triangles > 0)
+    self->triangles = g_memdup2 (anim.triangles,
+        (gsize) anim.num_triangles * 3 * sizeof (guint32));
+  mw_anim_free (&anim);
+  GST_DEBUG_OBJECT (self, "topology %s: %u vertices, %u triangles", path,
+      self->topo_vertices, self->topo_triangles);
+  return TRUE;
+}
+
+/* NAME.obj beside the cache, as the CLI finds it, when upstream tells a
+ * file:// location (filesrc answers the URI query); NULL otherwise. */
+static gchar *
+gst_mesh_cache_parse_beside_obj (GstMeshCacheParse * self)
+{
+  GstQuery *q = gst_query_new_uri ();
+  gchar *uri = NULL, *file = NULL, *obj = NULL;
+
+  if (gst_pad_peer_query (GST_BASE_PARSE_SINK_PAD (self), q))
+    gst_query_parse_uri (q, &uri);
+  gst_query_unref (q);
+  if (uri != NULL && g_str_has_prefix (uri, "file:"))
+    file = g_filename_from_uri (uri, NULL, NULL);
+  if (file != NULL) {
+    gchar *base = g_path_get_basename (file);
+    gchar *dot = strrchr (base, '.');
+    gchar *dir = g_path_get_dirname (file);
+    gchar *name;
+
+    if (dot != NULL && dot != base)
+      *dot = '\0';
+    name = g_strconcat (base, ".obj", NULL);
+    obj = g_build_filename (dir, name, NULL);
+    g_free (name);
+    g_free (dir);
+    g_free (base);
+  }
+  g_free (file);
+  g_free (uri);
+  return obj;
+}
+
+/* Without the topology property: NAME.obj beside the file, else a warning
+ * that the frames are a point cloud. Called once, at the header. */
+static void
+gst_mesh_cache_parse_find_topology (GstMeshCacheParse * self)
+{
+  gchar *obj = gst_mesh_cache_parse_beside_obj (self);
+
+  if (obj != NULL && g_file_test (obj, G_FILE_TEST_IS_REGULAR)) {
+    if (gst_mesh_cache_parse_load_topology (self, obj, FALSE)
+        && self->topo_vertices != self->num_vertices) {
+      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+          ("The topology \"%s\" beside the point cache has %u vertices but "
+              "the cache has %u; the frames have no triangles.", obj,
+              self->topo_vertices, self->num_vertices), (NULL));
+      g_clear_pointer (&self->triangles, g_free);
+      self->topo_vertices = 0;
+      self->topo_triangles = 0;
+    } else if (self->topo_vertices > 0) {
+      GST_INFO_OBJECT (self, "topology from %s", obj);
+    }
+  } else {
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("No topology: the frames have no triangles (a point cloud)."),
+        ("set topology=NAME.obj%s%s", obj ? "; not found: " : "",
+            obj ? obj : ""));
+  }
+  g_free (obj);
+}
+
 static gboolean
 gst_mesh_cache_parse_start (GstBaseParse * parse)
 {
@@ -200,40 +332,10 @@ gst_mesh_cache_parse_start (GstBaseParse * parse)
   GST_OBJECT_UNLOCK (self);
 
   /* Read the OBJ now, so that a missing file fails the state change. */
-  if (path != NULL && path[0] != '\0') {
-    mw_anim anim;
-    mw_io_error ioerr;
-    int err;
-
-    memset (&anim, 0, sizeof (anim));
-    memset (&ioerr, 0, sizeof (ioerr));
-    err = mw_anim_read (&anim, path, NULL, NULL, &ioerr);
-    if (err != MW_OK) {
-      GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
-          ("Could not read the topology \"%s\".", path),
-          ("%s (%s)", ioerr.message, mw_strerror (err)));
-      mw_anim_free (&anim);
-      g_free (path);
-      return FALSE;
-    }
-    if (anim.num_vertices < 1 || anim.num_vertices > GST_MESH_MAX_VERTICES
-        || anim.num_triangles > GST_MESH_MAX_TRIANGLES) {
-      GST_ELEMENT_ERROR (self, STREAM, FORMAT,
-          ("The topology \"%s\" has %u vertices and %u triangles, which is "
-              "out of range.", path, anim.num_vertices, anim.num_triangles),
-          (NULL));
-      mw_anim_free (&anim);
-      g_free (path);
-      return FALSE;
-    }
-    self->topo_vertices = anim.num_vertices;
-    self->topo_triangles = anim.num_triangles;
-    if (anim.num_triangles > 0)
-      self->triangles = g_memdup2 (anim.triangles,
-          (gsize) anim.num_triangles * 3 * sizeof (guint32));
-    mw_anim_free (&anim);
-    GST_DEBUG_OBJECT (self, "topology %s: %u vertices, %u triangles", path,
-        self->topo_vertices, self->topo_triangles);
+  if (path != NULL && path[0] != '\0'
+      && !gst_mesh_cache_parse_load_topology (self, path, TRUE)) {
+    g_free (path);
+    return FALSE;
   }
   g_free (path);
 
@@ -485,7 +587,13 @@ gst_mesh_cache_parse_configure (GstMeshCacheParse * self)
   GstBaseParse *parse = GST_BASE_PARSE (self);
   GstEvent *ev;
   GstCaps *caps;
-  gboolean ok;
+  gboolean ok, have_prop;
+
+  GST_OBJECT_LOCK (self);
+  have_prop = self->topology != NULL && self->topology[0] != '\0';
+  GST_OBJECT_UNLOCK (self);
+  if (!have_prop && self->topo_vertices == 0)
+    gst_mesh_cache_parse_find_topology (self);
 
   if (self->triangles != NULL || self->topo_vertices > 0) {
     if (self->topo_vertices != self->num_vertices) {
@@ -758,6 +866,15 @@ gst_mesh_cache_parse_sink_event (GstBaseParse * parse, GstEvent * event)
       (parse, event);
 }
 
+static gboolean
+gst_mesh_cache_parse_src_event (GstBaseParse * parse, GstEvent * event)
+{
+  if (gst_mesh_refuse_reverse_seek (GST_OBJECT (parse), event))
+    return FALSE;
+  return GST_BASE_PARSE_CLASS (gst_mesh_cache_parse_parent_class)->src_event
+      (parse, event);
+}
+
 static void
 gst_mesh_cache_parse_finalize (GObject * object)
 {
@@ -831,6 +948,7 @@ gst_mesh_cache_parse_class_init (GstMeshCacheParseClass * klass)
       GST_DEBUG_FUNCPTR (gst_mesh_cache_parse_pre_push_frame);
   parse_class->convert = GST_DEBUG_FUNCPTR (gst_mesh_cache_parse_convert);
   parse_class->sink_event = GST_DEBUG_FUNCPTR (gst_mesh_cache_parse_sink_event);
+  parse_class->src_event = GST_DEBUG_FUNCPTR (gst_mesh_cache_parse_src_event);
 
   gst_type_mark_as_plugin_api (GST_TYPE_MESH_CACHE_PARSE_FORMAT, 0);
 }
@@ -847,3 +965,59 @@ gst_mesh_cache_parse_init (GstMeshCacheParse * self)
   gst_base_parse_set_pts_interpolation (GST_BASE_PARSE (self), FALSE);
   gst_base_parse_set_infer_ts (GST_BASE_PARSE (self), FALSE);
 }
+
+/* PC2: the magic, version 1 and non-zero counts: certain. */
+static void
+pc2_type_find (GstTypeFind * tf, gpointer unused)
+{
+  const guint8 *d = gst_type_find_peek (tf, 0, PC2_HEADER_BYTES);
+
+  if (d == NULL || memcmp (d, PC2_MAGIC, 12) != 0
+      || GST_READ_UINT32_LE (d + 12) != 1 || GST_READ_UINT32_LE (d + 16) == 0
+      || GST_READ_UINT32_LE (d + 28) == 0)
+    return;
+  gst_type_find_suggest_empty_simple (tf, GST_TYPE_FIND_MAXIMUM,
+      PC2_MEDIA_TYPE);
+}
+
+/* MDD has no magic, so be conservative: only a file whose length is exactly
+ * what its two counts announce (frames, vertices), with finite,
+ * non-decreasing sample times, and then only "likely". */
+static void
+mdd_type_find (GstTypeFind * tf, gpointer unused)
+{
+  guint64 length = gst_type_find_get_length (tf), nf, nv, i, n;
+  const guint8 *d = gst_type_find_peek (tf, 0, MDD_MIN_HEADER_BYTES);
+  const guint8 *t;
+  gfloat prev = -G_MAXFLOAT;
+
+  if (d == NULL || length == 0)
+    return;
+  nf = GST_READ_UINT32_BE (d);
+  nv = GST_READ_UINT32_BE (d + 4);
+  if (nf < 1 || nf > MDD_MAX_FRAMES || nv < 1 || nv > GST_MESH_MAX_VERTICES
+      || length != MDD_MIN_HEADER_BYTES + nf * 4 + nf * nv * 12)
+    return;
+  n = MIN (nf, 256);
+  t = gst_type_find_peek (tf, MDD_MIN_HEADER_BYTES, (guint) n * 4);
+  if (t == NULL)
+    return;
+  for (i = 0; i < n; i++) {
+    gfloat v = GST_READ_FLOAT_BE (t + 4 * i);
+
+    if (!isfinite (v) || v < prev)
+      return;
+    prev = v;
+  }
+  gst_type_find_suggest_empty_simple (tf, GST_TYPE_FIND_LIKELY,
+      MDD_MEDIA_TYPE);
+}
+
+static GstStaticCaps pc2_caps = GST_STATIC_CAPS (PC2_MEDIA_TYPE);
+static GstStaticCaps mdd_caps = GST_STATIC_CAPS (MDD_MEDIA_TYPE);
+
+GST_TYPE_FIND_REGISTER_DEFINE (pc2, PC2_MEDIA_TYPE, GST_RANK_PRIMARY,
+    pc2_type_find, "pc2", gst_static_caps_get (&pc2_caps), NULL, NULL)
+/* Marginal: any typefinder with a magic number goes first. */
+GST_TYPE_FIND_REGISTER_DEFINE (mdd, MDD_MEDIA_TYPE, GST_RANK_MARGINAL,
+    mdd_type_find, "mdd", gst_static_caps_get (&mdd_caps), NULL, NULL)

@@ -159,26 +159,36 @@ gboolean
 gst_meshwave_src_wants_mwv (GstPad * srcpad)
 {
   GstCaps *peer = gst_pad_peer_query_caps (srcpad, NULL);
-  gboolean mwv = FALSE;
+  GstCaps *mwv;
+  gboolean res;
 
-  if (peer == NULL || gst_caps_is_any (peer)) {
-    mwv = TRUE;
-  } else {
-    GstCaps *templ = gst_pad_get_pad_template_caps (srcpad);
-    GstCaps *common = gst_caps_intersect (peer, templ);
+  /* Whatever may end in a file gets the framed format: a tee to a filesink
+   * and a decoder answers the decoder's caps, which take both formats, and
+   * only a peer that refuses "mwv" (an RTP payloader) gets bare packets. */
+  if (peer == NULL)
+    return TRUE;
+  mwv = gst_caps_new_simple (GST_MESHWAVE_MEDIA_TYPE,
+      "stream-format", G_TYPE_STRING, "mwv", NULL);
+  res = gst_caps_can_intersect (peer, mwv);
+  gst_caps_unref (mwv);
+  gst_caps_unref (peer);
+  return res;
+}
 
-    if (!gst_caps_is_empty (common)) {
-      const GstStructure *s = gst_caps_get_structure (common, 0);
-      const gchar *str = gst_structure_get_string (s, "stream-format");
+gboolean
+gst_mesh_refuse_reverse_seek (GstObject * parser, GstEvent * event)
+{
+  gdouble rate;
 
-      mwv = str != NULL && strcmp (str, "mwv") == 0;
-    }
-    gst_caps_unref (common);
-    gst_caps_unref (templ);
-  }
-  if (peer)
-    gst_caps_unref (peer);
-  return mwv;
+  if (GST_EVENT_TYPE (event) != GST_EVENT_SEEK)
+    return FALSE;
+  gst_event_parse_seek (event, &rate, NULL, NULL, NULL, NULL, NULL, NULL);
+  if (rate >= 0.0)
+    return FALSE;
+  GST_WARNING_OBJECT (parser, "refusing a seek at rate %g: reverse playback "
+      "is not supported", rate);
+  gst_event_unref (event);
+  return TRUE;
 }
 
 guint32

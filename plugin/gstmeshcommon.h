@@ -80,9 +80,15 @@ GstCaps *gst_mesh_raw_caps_new (guint num_vertices, guint num_triangles,
     gint fps_n, gint fps_d);
 
 /* The stream-format a model/x-meshwave source pad should produce: TRUE for
- * "mwv" when downstream takes anything (a file) or asks for it, FALSE for
- * "packet" when it asks for that or does not say. */
+ * "mwv" whenever downstream accepts it (a file, a tee, a decoder), FALSE for
+ * "packet" only when downstream refuses "mwv". Stored output is thus always a
+ * valid .mwv stream. */
 gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
+
+/* TRUE, and event unreffed, when event is a seek with a negative rate: the
+ * parsers cannot play backwards (frames depend on those before them in a
+ * segment), and refusing says so instead of an EOS with no frame. */
+gboolean gst_mesh_refuse_reverse_seek (GstObject * parser, GstEvent * event);
 
 /* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
  * bits of its CRC-32. */

@@ -38,6 +38,18 @@
  * Rendering is deterministic: the same input gives the same pixels on the
  * same Mesa.
  *
+ * Autoplugging: decodebin, playbin and gst-discoverer expose only audio,
+ * video and text as raw, so a raw mesh must become video inside them. Like
+ * rsvgdec, which turns a vector picture into pixels, meshrender is
+ * classified as a video decoder ("Codec/Decoder/Video/Converter") and
+ * registered at rank marginal, the lowest rank autoplugging uses: so
+ * `gst-play-1.0 cow.mwv` and `playbin` play a stream with the default view,
+ * and any real video decoder for raw meshes would be preferred. A
+ * hand-written `decodebin ! meshrender` keeps the meshes by asking for
+ * them: `decodebin caps=model/x-raw-mesh`. playbin3 does not play them:
+ * its parsebin gives each stream the type its caps name, unknown for
+ * `model/...`, and playbin3 links only audio, video and text streams.
+ *
  * ## Properties
  * - `width`, `height` (1 to 16384, default 640 and 480): the output size
  *   where downstream caps leave it open.
@@ -77,6 +89,9 @@
  *     meshrender wireframe=true ! videoconvert ! vp8enc ! webmmux ! \
  *     filesink location=cloth.webm
  * ]| makes a video of it, with the triangle edges drawn.
+ * |[
+ * gst-play-1.0 cow.mwv
+ * ]| plays a stream with the default view (decodebin plugs meshrender).
  */
 
 /*
@@ -372,7 +387,7 @@ static const GstMeshField fields[] = {
 };
 
 G_DEFINE_TYPE (GstMeshRender, gst_mesh_render, GST_TYPE_BASE_TRANSFORM)
-GST_ELEMENT_REGISTER_DEFINE (meshrender, "meshrender", GST_RANK_NONE,
+GST_ELEMENT_REGISTER_DEFINE (meshrender, "meshrender", GST_RANK_MARGINAL,
     GST_TYPE_MESH_RENDER)
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -1541,7 +1556,7 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class, "Mesh renderer",
-      "Filter/Converter/Video",
+      "Codec/Decoder/Video/Converter",
       "Renders raw animated meshes to video offscreen with OSMesa",
       "meshwave");
 

@@ -24,9 +24,10 @@
  * coefficient packets and the end packet are flagged DELTA_UNIT, and the
  * header is flagged HEADER too. The buffer holds either the bare packet
  * (`stream-format=packet`) or the whole `.mwv` record (`stream-format=mwv`),
- * so that `meshwaveenc ! filesink` writes a `.mwv` file: when downstream
- * accepts any caps the encoder writes records, otherwise it follows the
- * caps and defaults to bare packets.
+ * so that `meshwaveenc ! filesink` writes a `.mwv` file: whenever downstream
+ * accepts records (a filesink, a tee, a decoder) the encoder writes them,
+ * and bare packets only go to a peer that takes nothing else (an RTP
+ * payloader). A file written through a tee is thus always valid.
  *
  * A flushing seek upstream (FLUSH_STOP) ends the current stream: the next
  * frame starts a new one, with a new header.

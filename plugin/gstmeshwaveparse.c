@@ -32,8 +32,11 @@
  * The output is one packet a buffer, either as the bare payload
  * (`stream-format=packet`, what gstmeshcommon.h describes) or as the whole
  * record (`stream-format=mwv`, so that the buffers concatenate into a
- * `.mwv` file again). Downstream picks through the caps; when it accepts
- * anything (a filesink), the parser writes records.
+ * `.mwv` file again). Downstream picks through the caps; whenever it
+ * accepts records (a filesink, a tee, a decoder), the parser writes them.
+ *
+ * A seek with a negative rate is refused: reverse playback is not
+ * supported.
  *
  * The typefinder for `.mwv` is registered here too: a record whose payload
  * starts with the header type (0) and the magic "meshwave".
@@ -44,9 +47,14 @@
  *     meshcacheenc ! filesink location=cloth.pc2
  * ]| Decodes a .mwv file into a PC2 point cache.
  * |[
- * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin ! meshrender ! \
- *     videoconvert ! autovideosink
- * ]| Lets decodebin find meshwaveparse and meshwavedec through the typefinder.
+ * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin ! videoconvert ! \
+ *     autovideosink
+ * ]| Lets decodebin find meshwaveparse, meshwavedec and meshrender through
+ * the typefinder.
+ * |[
+ * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin caps=model/x-raw-mesh ! \
+ *     meshrender wireframe=true ! videoconvert ! autovideosink
+ * ]| Stops decodebin at the meshes, to render them with other settings.
  */
 #ifdef HAVE_CONFIG_H
 #include "config.h"
@@ -527,6 +535,8 @@ gst_meshwave_parse_pre_push_frame (GstBaseParse * parse,
 static gboolean
 gst_meshwave_parse_src_event (GstBaseParse * parse, GstEvent * event)
 {
+  if (gst_mesh_refuse_reverse_seek (GST_OBJECT (parse), event))
+    return FALSE;
   if (GST_EVENT_TYPE (event) == GST_EVENT_SEEK) {
     gdouble rate;
     GstFormat format;

@@ -14,6 +14,8 @@ plugin_init (GstPlugin * plugin)
 
   ok |= GST_ELEMENT_REGISTER (meshtestsrc, plugin);
   ok |= GST_ELEMENT_REGISTER (meshcacheparse, plugin);
+  ok |= GST_TYPE_FIND_REGISTER (pc2, plugin);
+  ok |= GST_TYPE_FIND_REGISTER (mdd, plugin);
   ok |= GST_ELEMENT_REGISTER (objparse, plugin);
   ok |= GST_ELEMENT_REGISTER (meshcacheenc, plugin);
 #ifdef HAVE_MESHWAVE_CODEC_ELEMENTS

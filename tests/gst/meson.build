@@ -66,3 +66,13 @@ if gst_inspect.found() and get_option('codec_elements')
             'meshwaveenc', 'meshwavedec', 'meshwaveparse'],
     suite : 'gst', env : env, depends : gstmeshwave, timeout : 60)
 endif
+
+# Stock tools (gst-play-1.0, gst-discoverer-1.0, playbin, decodebin) on a
+# .mwv and a point cache, and a .mwv stored through a tee (playback.sh).
+if get_option('codec_elements') and have_renderer
+  env = environment(gst_test_env + {
+    'GST_REGISTRY' : meson.current_build_dir() / 'registry-playback.bin'})
+  test('playback', find_program('playback.sh'),
+    args : [meshwave_exe.full_path(), shared_data, meson.current_build_dir() / 'tmp-playback'],
+    suite : 'gst', env : env, depends : [gstmeshwave, meshwave_exe], timeout : 600)
+endif

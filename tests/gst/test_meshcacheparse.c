@@ -462,6 +462,11 @@ run_seek (const gchar * via)
   fail_unless (gst_element_query_duration (pipeline, GST_FORMAT_TIME, &dur));
   fail_unless_equals_int64 (dur, 204 * 40 * GST_MSECOND);
 
+  /* Reverse playback is refused, not played forwards. */
+  fail_if (gst_element_seek (pipeline, -1.0, GST_FORMAT_TIME,
+          GST_SEEK_FLAG_FLUSH, GST_SEEK_TYPE_SET, 0, GST_SEEK_TYPE_SET,
+          4 * GST_SECOND), "a seek at rate -1 was accepted");
+
   seek_and_check (pipeline, sink, &c, GST_SEEK_FLAG_ACCURATE,
       4 * GST_SECOND, 100);
   seek_and_check (pipeline, sink, &c, 0, 6 * GST_SECOND + 20 * GST_MSECOND,
@@ -537,7 +542,9 @@ run_mdd (Cow * c, gdouble fps, gboolean irregular, const gchar * props,
   run_result_init (&r);
   fail_unless (run_pipeline (desc, &r));
   fail_unless (r.error == NULL && r.eos);
-  fail_unless_equals_int (r.warnings->len, 0);
+  /* No topology and no cow.obj beside it: one warning says so. */
+  fail_unless_equals_int (r.warnings->len, 1);
+  fail_unless (run_result_has_warning (&r, "No topology"));
   fail_unless (gst_mesh_caps_parse (r.caps, &nv, &nt, &n, &d));
   fail_unless_equals_int (nv, c->nv);
   fail_unless_equals_int (nt, 0);

@@ -417,6 +417,11 @@ GST_START_TEST (test_duration_and_seek)
   fail_unless (gst_element_query_duration (p, GST_FORMAT_TIME, &dur));
   fail_unless_equals_uint64 (dur, 50 * FRAME_NS);
 
+  /* Reverse playback is refused, not answered by an EOS with no frame. */
+  fail_if (gst_element_seek (p, -1.0, GST_FORMAT_TIME, GST_SEEK_FLAG_FLUSH,
+          GST_SEEK_TYPE_SET, 0, GST_SEEK_TYPE_SET, 40 * FRAME_NS),
+      "a seek at rate -1 was accepted");
+
   /* Frame 35: in segment 3 (frames 30-39). */
   fail_unless (gst_element_seek_simple (p, GST_FORMAT_TIME,
           GST_SEEK_FLAG_FLUSH, 35 * FRAME_NS));
