@@ -14,8 +14,28 @@
  * The camera looks at the centre of the mesh's bounding box from the
  * direction given by #GstMeshRender:azimuth and #GstMeshRender:elevation, just
  * far enough for the box's eight corners to fit the view. With the default
- * #GstMeshRender:camera=first-frame the box of the first frame is kept for
- * the whole stream, so motion is visible; per-frame refits every frame;
+ * #GstMeshRender:camera=follow the view keeps the size of the first frame's
+ * box for the whole stream, so the mesh keeps one scale on screen, and its
+ * centre follows the mesh's: a smoothed average (about ten frames), moved
+ * no less than keeps the mesh's box inside the view's on each axis, so a
+ * character that walks out of its first box stays in view. With
+ * `grid=cylinder` the scene is the subject, and follow keeps the first
+ * frame's view.
+ *
+ * ![cow carried five body lengths along x, default settings](images/follow-moving.png)
+ * The cow (cow.pc2, 204 frames) carried five body lengths along x over its
+ * frames, at the default settings, frames 0, 40, 80, 120, 160 and 203: in
+ * view at one scale in every frame (where the cow stretches beyond its
+ * first box, frame 40, the view centres it). tests/render (`render-follow`)
+ * checks this on cow and on the moved cow, every 20th frame, and writes the
+ * frames it samples into its build directory. The montage: the moved cow
+ * written as moving.pc2 (cow.obj copied to moving.obj), rendered by
+ * `filesrc location=moving.pc2 ! meshcacheparse ! meshrender width=320
+ * height=240 ! videoconvert ! pngenc ! multifilesink location=f%03d.png`,
+ * and ImageMagick's `montage -tile 3x2` of those six frames.
+ * first-frame keeps the first frame's box, centre included, so motion
+ * across the scene is visible (and may leave the view); per-frame refits
+ * every frame (the zoom then pumps with the mesh's extent);
  * fixed fits the box given in #GstMeshRender:view-box instead of the
  * mesh's, so that every clip rendered with the same settings gets the same
  * view (a renderfarm's shots, a test's reference pictures). The y axis is
@@ -53,8 +73,9 @@
  * ## Properties
  * - `width`, `height` (1 to 16384, default 640 and 480): the output size
  *   where downstream caps leave it open.
- * - `camera` (`first-frame`, default, `per-frame` or `fixed`): keep the
- *   view fitted to the first frame, refit every frame, or fit `view-box`.
+ * - `camera` (`follow`, default, `first-frame`, `per-frame` or `fixed`):
+ *   follow the mesh at the first frame's scale, keep the view fitted to the
+ *   first frame, refit every frame, or fit `view-box`.
  * - `view-box` (six numbers, `<min x, min y, min z, max x, max y, max z>`,
  *   default empty): the box `camera=fixed` fits. Without a usable one (six
  *   finite numbers, min ≤ max, some extent) `fixed` warns once and fits the
@@ -222,7 +243,8 @@ typedef enum
 {
   GST_MESH_RENDER_CAMERA_FIRST_FRAME,
   GST_MESH_RENDER_CAMERA_PER_FRAME,
-  GST_MESH_RENDER_CAMERA_FIXED
+  GST_MESH_RENDER_CAMERA_FIXED,
+  GST_MESH_RENDER_CAMERA_FOLLOW
 } GstMeshRenderCamera;
 
 typedef enum
@@ -243,6 +265,8 @@ gst_mesh_render_camera_get_type (void)
     {GST_MESH_RENDER_CAMERA_PER_FRAME, "Refit every frame", "per-frame"},
     {GST_MESH_RENDER_CAMERA_FIXED, "Fit the view-box property's box",
         "fixed"},
+    {GST_MESH_RENDER_CAMERA_FOLLOW,
+        "Keep the first frame's scale and follow the mesh", "follow"},
     {0, NULL, NULL}
   };
 
@@ -278,7 +302,7 @@ gst_mesh_render_grid_get_type (void)
 
 #define DEFAULT_WIDTH 640
 #define DEFAULT_HEIGHT 480
-#define DEFAULT_CAMERA GST_MESH_RENDER_CAMERA_FIRST_FRAME
+#define DEFAULT_CAMERA GST_MESH_RENDER_CAMERA_FOLLOW
 #define DEFAULT_AZIMUTH 30.0
 #define DEFAULT_ELEVATION 20.0
 #define DEFAULT_DISTANCE 1.0
@@ -567,6 +591,32 @@ box_usable (const MeshBox * b)
   for (k = 0; k < 3; k++)
     c = MAX (c, fabs (b->center[k]));
   return isfinite (r) && r > 1e-30 && r > 1e-6 * c;
+}
+
+/* camera=follow: how far the view's centre moves each frame towards the
+ * mesh's (an exponential average over about ten frames, so that a wing
+ * flap does not shake the view). */
+#define FOLLOW_SMOOTHING 0.1
+
+/* camera=follow: moves fit (the first frame's size) towards box's centre,
+ * then as little further as keeps box inside fit on each axis, or centres
+ * it where box is the larger: the subject stays in view at one scale. */
+static void
+box_follow (MeshBox * fit, const MeshBox * box)
+{
+  int k;
+
+  for (k = 0; k < 3; k++) {
+    double c = fit->center[k] + FOLLOW_SMOOTHING *
+        (box->center[k] - fit->center[k]);
+    double room = fit->half[k] - box->half[k];
+
+    if (room < 0.0)
+      c = box->center[k];
+    else
+      c = CLAMP (c, box->center[k] - room, box->center[k] + room);
+    fit->center[k] = c;
+  }
 }
 
 /* Grows b to hold the cloth scene's cylinder, from the ground up. */
@@ -1024,6 +1074,10 @@ gst_mesh_render_transform (GstBaseTransform * trans, GstBuffer * inbuf,
           || s.camera == GST_MESH_RENDER_CAMERA_PER_FRAME)) {
     self->fit = box;
     self->fitted = TRUE;
+  } else if (box_usable (&box) && s.camera == GST_MESH_RENDER_CAMERA_FOLLOW
+      && s.grid != GST_MESH_RENDER_GRID_CYLINDER) {
+    /* (With the cloth scene drawn, the scene is the subject: keep still.) */
+    box_follow (&self->fit, &box);
   }
   if (!self->fitted) {
     for (i = 0; i < 3; i++)
@@ -1433,8 +1487,11 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
   /**
    * GstMeshRender:camera:
    *
-   * first-frame fits the view to the first frame with a usable bounding box
-   * and keeps it until the vertex count changes or the element stops;
+   * follow (the default) keeps the size of the first usable frame's box and
+   * moves its centre after the mesh's, smoothed, never leaving the mesh's
+   * box out where it fits; first-frame fits the view to the first frame
+   * with a usable bounding box and keeps it until the vertex count changes
+   * or the element stops;
    * per-frame refits every frame (the mesh stays centred, motion is hidden);
    * fixed fits #GstMeshRender:view-box, the same view whatever the mesh.
    */

@@ -21,7 +21,7 @@ test_render = executable('test_render', 'test_render.c',
 
 render_cases = ['reference', 'formats', 'orientation', 'wireframe', 'two-sided',
   'robustness', 'lifecycle', 'parallel', 'caps-change', 'camera', 'no-topology', 'display',
-  'cloth', 'testsrc']
+  'cloth', 'testsrc', 'follow']
 
 # The build-tree plugin only, and one registry per test: they run in parallel.
 foreach case : render_cases
@@ -29,6 +29,7 @@ foreach case : render_cases
   env.set('GST_PLUGIN_PATH', plugin_dir)
   env.set('GST_REGISTRY', meson.current_build_dir() / 'registry-@0@.bin'.format(case))
   env.set('MESHWAVE_SOURCE', meson.project_source_root())
+  env.set('MESHWAVE_DATA', shared_data)
   test('render-' + case, test_render, args : [case], env : env, suite : 'render',
     depends : gstmeshwave, timeout : 120, workdir : meson.current_build_dir())
 endforeach

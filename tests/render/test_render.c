@@ -26,6 +26,8 @@
 #include <gst/video/video.h>
 
 #include "gstmeshcommon.h"
+#include "meshwave/meshwave.h"
+#include "meshwave/meshio.h"
 #include "meshwave/simulate.h"
 
 #include "../check.h"
@@ -1054,6 +1056,117 @@ test_camera (void)
   mesh_free (&torus);
 }
 
+/* The larger side of the bounding box of the mesh's pixels (those unlike
+ * the corner pixel), 0 for none. */
+static gint
+mesh_pixel_extent (const Image * im)
+{
+  const guint8 *bg = pixel (im, 0, 0);
+  gint x, y, x0 = im->w, x1 = -1, y0 = im->h, y1 = -1;
+
+  for (y = 0; y < im->h; y++)
+    for (x = 0; x < im->w; x++) {
+      const guint8 *p = pixel (im, x, y);
+      if (p[0] == bg[0] && p[1] == bg[1] && p[2] == bg[2])
+        continue;
+      x0 = MIN (x0, x);
+      x1 = MAX (x1, x);
+      y0 = MIN (y0, y);
+      y1 = MAX (y1, y);
+    }
+  return x1 < 0 ? 0 : MAX (x1 - x0 + 1, y1 - y0 + 1);
+}
+
+/* Renders every frame of a (cow) at the default settings and checks every
+ * 20th and the last: the mesh is drawn, with at least a third of the first
+ * frame's pixels, and the larger side of its pixels' box stays within a
+ * factor 1.5 of the others'. The sampled frames go to NAME-NNN.png in the
+ * build directory (doc/images/follow-moving.png is their montage). */
+static void
+check_follow (const char *name, const mw_anim * a, const float *pos)
+{
+  Pipe p;
+  guint f, n0 = 0;
+  gint emin = G_MAXINT, emax = 0;
+
+  pipe_open (&p, BLACK, SMALL_CAPS);
+  pipe_caps (&p, a->num_vertices, a->num_triangles, 25);
+  pipe_topology (&p, a->num_vertices, a->triangles, a->num_triangles);
+  for (f = 0; f < a->num_frames; f++) {
+    Image *im;
+
+    pipe_push_xyz (&p, pos + 3 * (gsize) a->num_vertices * f, a->num_vertices);
+    im = pipe_pull (&p);
+    CHECKF (im != NULL, "%s: no frame %u", name, f);
+    if (!im)
+      break;
+    if (f % 20 == 0 || f + 1 == a->num_frames) {
+      guint n = count_mesh_pixels (im, NULL, NULL);
+      gint e = mesh_pixel_extent (im);
+      gchar *path, *suffix = g_strdup_printf ("%03u", f);
+
+      if (f == 0)
+        n0 = n;
+      CHECKF (n > 0 && 3 * n >= n0, "%s: frame %u has %u mesh pixels, the "
+          "first %u", name, f, n, n0);
+      emin = MIN (emin, e);
+      emax = MAX (emax, e);
+      path = out_path (name, suffix);
+      png_write (im, path);
+      g_free (path);
+      g_free (suffix);
+    }
+    image_free (im);
+  }
+  pipe_close (&p);
+  CHECKF (emin > 0 && emax <= 1.5 * emin, "%s: on-screen size from %d to %d "
+      "pixels", name, emin, emax);
+}
+
+/* The default camera on cow, and on cow carried five body lengths along x
+ * over its frames: a subject that walks away stays in view at one scale. */
+static void
+test_follow (void)
+{
+  const char *data = g_getenv ("MESHWAVE_DATA");
+  gchar *pc2, *obj;
+  mw_anim a;
+  mw_io_error err;
+  float *moved, lo = G_MAXFLOAT, hi = -G_MAXFLOAT, length;
+  guint i, f, nv;
+
+  CHECKF (data != NULL, "MESHWAVE_DATA is not set");
+  if (!data)
+    return;
+  pc2 = g_build_filename (data, "cow.pc2", NULL);
+  obj = g_build_filename (data, "cow.obj", NULL);
+  memset (&a, 0, sizeof (a));
+  CHECKF (mw_anim_read (&a, pc2, obj, NULL, &err) == MW_OK, "%s: %s", pc2,
+      err.message);
+  g_free (pc2);
+  g_free (obj);
+  if (a.num_frames == 0) {
+    mw_anim_free (&a);
+    return;
+  }
+  check_follow ("follow-cow", &a, a.positions);
+
+  nv = a.num_vertices;
+  for (i = 0; i < nv; i++) {
+    lo = MIN (lo, a.positions[3 * i]);
+    hi = MAX (hi, a.positions[3 * i]);
+  }
+  length = hi - lo;
+  moved = g_memdup2 (a.positions, 12 * (gsize) nv * a.num_frames);
+  for (f = 0; f < a.num_frames; f++)
+    for (i = 0; i < nv; i++)
+      moved[3 * ((gsize) nv * f + i)] +=
+          5.0f * length * (float) f / (float) MAX (a.num_frames - 1, 1);
+  check_follow ("follow-moving", &a, moved);
+  g_free (moved);
+  mw_anim_free (&a);
+}
+
 /* No topology yet: points and a warning; the triangles once it arrives. */
 static void
 test_no_topology (void)
@@ -1339,6 +1452,7 @@ static const struct
   {"parallel", test_parallel},
   {"caps-change", test_caps_change},
   {"camera", test_camera},
+  {"follow", test_follow},
   {"no-topology", test_no_topology},
   {"display", test_display},
   {"cloth", test_cloth},
