@@ -52,9 +52,12 @@
  * the renderer and refits the camera; a change of output size re-creates
  * the context and keeps the view.
  *
- * Output: RGBA, RGBx or BGRA, as negotiated; width, height and framerate
- * come from downstream caps where they are fixed there, else width and
- * height come from the properties and the framerate from the input.
+ * Output: RGBA, RGBx or BGRA, as negotiated; width and height come from
+ * downstream caps where they are fixed there, else from the properties.
+ * The framerate is the input's, one video frame per mesh frame: downstream
+ * can ask for another only where the source can produce it (meshtestsrc
+ * can); behind a file, put `videorate` after meshrender
+ * (`meshrender ! videorate ! video/x-raw,framerate=50/1`).
  * Rendering is deterministic: the same input gives the same pixels on the
  * same Mesa.
  *

@@ -30,7 +30,8 @@
  * stores them as a PC2 point cache.
  * |[
  * gst-launch-1.0 meshtestsrc pattern=wave resolution=4096 is-live=true ! \
- *     model/x-raw-mesh,framerate=60/1 ! meshrender ! autovideosink
+ *     model/x-raw-mesh,framerate=60/1 ! meshrender ! videoconvert ! \
+ *     autovideosink
  * ]| Shows a live wave of about 4096 vertices at 60 frames per second.
  */
 #ifdef HAVE_CONFIG_H

@@ -23,13 +23,18 @@
  *   running time plus the latency), rebuilt from whatever has arrived: a
  *   frame whose packets are all there goes out at once, the others at the
  *   last moment, coarse but on time. When nothing at all is known of a frame
- *   of a live stream yet, the previous frame is repeated. In a non-live
+ *   of a live stream yet, the previous frame is repeated. The latency it
+ *   adds is one frame, and its maximum is unbounded: packets wait inside
+ *   as long as the delay takes. In a non-live
  *   pipeline `play` behaves like `wait`, except that at EOS every remaining
  *   frame is pushed best effort.
  *
  * Damaged input never stops the decoder: a corrupt packet is dropped with a
- * warning and the frames it belonged to come out coarser; only a stream in
- * which no header ever arrives is an error. After a flushing seek the
+ * warning and the frames it belonged to come out coarser; a stream in
+ * which no header ever arrives is an error, and so are more than
+ * #GstMeshwaveDec:max-errors (default 10, as GstVideoDecoder's) packets
+ * dropped in a row, so that garbage fails soon instead of posting a
+ * warning a packet. After a flushing seek the
  * decoder drops everything but the header and starts again at the next
  * sync point; frames before the segment start are not pushed.
  *
@@ -99,12 +104,16 @@ gst_meshwave_dec_strategy_get_type (void)
 
 #define DEFAULT_STRATEGY GST_MESHWAVE_DEC_STRATEGY_WAIT
 #define DEFAULT_MAX_MEMORY (G_GUINT64_CONSTANT (1) << 30)
+/* As GstVideoDecoder's: a garbage stream fails soon instead of posting a
+ * warning for every packet until EOS. */
+#define DEFAULT_MAX_ERRORS 10
 
 enum
 {
   PROP_0,
   PROP_STRATEGY,
-  PROP_MAX_MEMORY
+  PROP_MAX_MEMORY,
+  PROP_MAX_ERRORS
 };
 
 /*
@@ -134,6 +143,7 @@ struct _GstMeshwaveDec
   /* properties, with the object lock */
   GstMeshwaveDecStrategy strategy;
   guint64 max_memory;
+  gint max_errors;
 
   /* Everything below is under lock. The sink's streaming thread feeds the
    * decoder; frames leave from it too, or, in play mode on a live
@@ -168,6 +178,7 @@ struct _GstMeshwaveDec
   gboolean discont_out;
   gboolean eos;
   guint64 packets_in;
+  guint errors_in_a_row;        /* packets dropped since the last good one */
   GstBuffer *last_out;          /* the frame pushed last, to repeat */
 
   /* play mode, live: the output task */
@@ -182,6 +193,7 @@ struct _GstMeshwaveDec
 static const GstMeshField fields[] = {
   {PROP_STRATEGY, G_STRUCT_OFFSET (GstMeshwaveDec, strategy)},
   {PROP_MAX_MEMORY, G_STRUCT_OFFSET (GstMeshwaveDec, max_memory)},
+  {PROP_MAX_ERRORS, G_STRUCT_OFFSET (GstMeshwaveDec, max_errors)},
   {0}
 };
 
@@ -266,6 +278,7 @@ reset_stream_locked (GstMeshwaveDec * self)
   self->discont_out = TRUE;
   self->eos = FALSE;
   self->task_ret = GST_FLOW_OK;
+  self->errors_in_a_row = 0;
   gst_buffer_replace (&self->last_out, NULL);
 }
 
@@ -770,6 +783,8 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
   Note note = NOTE_NONE;
   int err = MW_OK;
   GstFlowReturn ret;
+  guint errors_in_a_row = 0;
+  gint max_errors;
 
   if (!self->started)
     start_stream (self);
@@ -844,6 +859,10 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
     self->lost = TRUE;
     self->discont_out = TRUE;
   }
+  if (note != NOTE_NONE)
+    errors_in_a_row = ++self->errors_in_a_row;
+  else if (info_ok)
+    self->errors_in_a_row = 0;
   gst_buffer_unmap (buf, &map);
   gst_buffer_unref (buf);
 
@@ -861,6 +880,16 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
   g_mutex_unlock (&self->lock);
 
   post_note (self, note, err);
+  GST_OBJECT_LOCK (self);
+  max_errors = self->max_errors;
+  GST_OBJECT_UNLOCK (self);
+  if (max_errors >= 0 && errors_in_a_row > (guint) max_errors) {
+    GST_ELEMENT_ERROR (self, STREAM, DECODE,
+        ("Not a meshwave stream, or a badly damaged one: %u packets in a row "
+            "were dropped.", errors_in_a_row),
+        ("max-errors is %d (-1 never fails)", max_errors));
+    return GST_FLOW_ERROR;
+  }
   if (use_task) {
     if (gst_pad_get_task_state (self->srcpad) != GST_TASK_STARTED
         && ret == GST_FLOW_OK)
@@ -1056,9 +1085,13 @@ gst_meshwave_dec_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
       return FALSE;
     gst_query_parse_latency (query, &live, &min, &max);
     /* In play mode a frame leaves one frame duration before the sink
-     * shows it: time to rebuild it from what has arrived. */
-    if (live && get_strategy (self) == GST_MESHWAVE_DEC_STRATEGY_PLAY)
+     * shows it: time to rebuild it from what has arrived. Until then the
+     * packets wait here, as many as the delay takes, like in a queue
+     * without limits: the maximum is unbounded. */
+    if (live && get_strategy (self) == GST_MESHWAVE_DEC_STRATEGY_PLAY) {
       ours = frame_duration_guess (self);
+      max = GST_CLOCK_TIME_NONE;
+    }
     min += ours;
     if (GST_CLOCK_TIME_IS_VALID (max))
       max += ours;
@@ -1178,6 +1211,20 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_READY));
 
+  /**
+   * GstMeshwaveDec:max-errors:
+   *
+   * How many packets in a row may be dropped (corrupt, beyond the limits,
+   * of an unknown version), each with a warning, before the decoder fails
+   * with an error; -1 never fails. A good packet starts the count again.
+   */
+  g_object_class_install_property (gobject_class, PROP_MAX_ERRORS,
+      g_param_spec_int ("max-errors", "Maximum errors",
+          "Packets dropped in a row before an error (-1: never fail)",
+          -1, G_MAXINT, DEFAULT_MAX_ERRORS,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_PLAYING));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,
@@ -1212,6 +1259,7 @@ gst_meshwave_dec_init (GstMeshwaveDec * self)
   g_cond_init (&self->cond);
   self->strategy = DEFAULT_STRATEGY;
   self->max_memory = DEFAULT_MAX_MEMORY;
+  self->max_errors = DEFAULT_MAX_ERRORS;
   self->pipeline_latency = GST_CLOCK_TIME_NONE;
   clear_all_locked (self);
 }

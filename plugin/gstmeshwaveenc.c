@@ -16,7 +16,9 @@
  * header goes out with the first frame and everything else at EOS. With a
  * segment length, each segment's packets go out as soon as its last frame is
  * in, and the latency query reports the segment's duration on top of
- * upstream's, so that a live pipeline can play the result.
+ * upstream's, so that a live pipeline can play the result. Live input with
+ * segment 0 would wait for the end of the stream: the encoder warns once,
+ * with the latency that gives, and asks for a segment length.
  *
  * Each buffer is one packet. PTS is the time of the packet's first frame
  * and DURATION reaches the end of its last one (0 for the header and the
@@ -246,6 +248,7 @@ struct _GstMeshwaveEnc
   OutFormat out_format;
   gboolean src_caps_pending;
   GstClockTime reported_latency;        /* what the last query added */
+  gboolean warned_live_tree;    /* live input coded as one tree: said so */
 
   /* the stream, with the stream lock */
   mw_encoder *enc;
@@ -768,6 +771,27 @@ gst_meshwave_enc_sink_event (GstPad * pad, GstObject * parent,
   return gst_pad_event_default (pad, parent, event);
 }
 
+/* segment=0 on live input: one tree, pushed at the end, so the latency is
+ * the longest tree (minutes). Say so once, with the fix. */
+static void
+gst_meshwave_enc_check_live_tree (GstMeshwaveEnc * self, gboolean live,
+    GstClockTime ours)
+{
+  guint segment;
+
+  GST_OBJECT_LOCK (self);
+  segment = self->segment;
+  GST_OBJECT_UNLOCK (self);
+  if (!live || segment != 0 || self->warned_live_tree)
+    return;
+  self->warned_live_tree = TRUE;
+  GST_ELEMENT_WARNING (self, STREAM, ENCODE,
+      ("Live input with segment=0 is coded as one tree, pushed only at the "
+          "end: the latency is %" GST_TIME_FORMAT ". Set a segment length "
+          "(segment=25 is one second at 25 fps).", GST_TIME_ARGS (ours)),
+      (NULL));
+}
+
 static gboolean
 gst_meshwave_enc_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
 {
@@ -781,6 +805,7 @@ gst_meshwave_enc_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
       return FALSE;
     gst_query_parse_latency (query, &live, &min, &max);
     ours = own_latency (self);
+    gst_meshwave_enc_check_live_tree (self, live, ours);
     GST_DEBUG_OBJECT (self, "upstream latency %" GST_TIME_FORMAT " (live %d),"
         " ours %" GST_TIME_FORMAT, GST_TIME_ARGS (min), live,
         GST_TIME_ARGS (ours));

@@ -92,6 +92,15 @@ for file in clip.mwv cache/cow.pc2; do
     && echo "ok: decodebin $file"
 done
 
+# The doc's examples behind a file, with fakesink for the display: decodebin
+# kept at the meshes, and another rate through videorate.
+launch filesrc location=clip.mwv ! decodebin caps=model/x-raw-mesh ! \
+  meshrender wireframe=true ! videoconvert ! fakesink \
+  && echo "ok: decodebin caps=model/x-raw-mesh ! meshrender"
+launch filesrc location=clip.mwv ! decodebin caps=model/x-raw-mesh ! \
+  meshrender ! videorate ! video/x-raw,framerate=50/1 ! fakesink \
+  && echo "ok: meshrender ! videorate ! framerate=50/1"
+
 # NAME.obj beside the cache gives the triangles; without it, a warning.
 if launch -v filesrc location=cache/cow.pc2 ! meshcacheparse ! fakesink; then
   if grep -q "triangles=(int)5804" out.txt; then

@@ -391,41 +391,108 @@ GST_START_TEST (test_typefind_decodebin)
 GST_END_TEST;
 
 /* 5. Live: segments of 10 frames; it runs, and the latency the sink sees
- * covers the segment (10 / 25 s). */
+ * covers the segment (10 / 25 s), for wait and play; the maximum is no
+ * less than the minimum (play buffers as long as it takes). */
 GST_START_TEST (test_live_latency)
 {
-  GstElement *p;
+  static const gchar *strategies[] = { "wait", "play" };
+  guint k;
+
+  for (k = 0; k < G_N_ELEMENTS (strategies); k++) {
+    GstElement *p;
+    GstQuery *q;
+    gboolean live = FALSE;
+    GstClockTime min = 0, max = 0;
+    Collect c;
+    gchar *desc = g_strdup_printf ("meshtestsrc is-live=true num-buffers=60 "
+        "! meshwaveenc segment=10 ! meshwavedec strategy=%s ! "
+        "fakesink name=sink sync=true", strategies[k]);
+
+    p = gst_parse_launch (desc, NULL);
+    g_free (desc);
+    fail_unless (p != NULL);
+    collect_init (&c);
+    collect_attach (&c, p);
+    fail_unless (gst_element_set_state (p, GST_STATE_PLAYING) !=
+        GST_STATE_CHANGE_FAILURE);
+    fail_unless (gst_element_get_state (p, NULL, NULL, RUN_TIMEOUT) !=
+        GST_STATE_CHANGE_FAILURE);
+    q = gst_query_new_latency ();
+    fail_unless (gst_element_query (c.sink, q));
+    gst_query_parse_latency (q, &live, &min, &max);
+    gst_query_unref (q);
+    GST_INFO ("latency: live %d, min %" GST_TIME_FORMAT ", max %"
+        GST_TIME_FORMAT, live, GST_TIME_ARGS (min), GST_TIME_ARGS (max));
+    fail_unless (live);
+    fail_unless (min >= 10 * FRAME_NS, "%s: latency %" GST_TIME_FORMAT,
+        strategies[k], GST_TIME_ARGS (min));
+    fail_unless (!GST_CLOCK_TIME_IS_VALID (max) || max >= min,
+        "%s: max latency %" GST_TIME_FORMAT " < min %" GST_TIME_FORMAT,
+        strategies[k], GST_TIME_ARGS (max), GST_TIME_ARGS (min));
+    wait_eos (p);
+    gst_element_set_state (p, GST_STATE_NULL);
+    g_mutex_lock (&c.lock);
+    fail_unless_equals_int (c.bufs->len, 60);
+    g_mutex_unlock (&c.lock);
+    gst_object_unref (p);
+    collect_clear (&c);
+  }
+}
+
+GST_END_TEST;
+
+/* A live source whose latency range is one point (max = min): play mode
+ * holds packets as long as the delay takes, so what it reports downstream
+ * must leave room (max unbounded), else the sink's own deadline makes
+ * min > max and the pipeline refuses its latency. */
+GST_START_TEST (test_play_latency_range)
+{
+  GstElement *p, *dec;
+  GstPad *pad;
   GstQuery *q;
   gboolean live = FALSE;
   GstClockTime min = 0, max = 0;
-  Collect c;
 
-  p = gst_parse_launch ("meshtestsrc is-live=true num-buffers=60 ! "
-      "meshwaveenc segment=10 ! meshwavedec ! fakesink name=sink sync=true",
-      NULL);
+  p = gst_parse_launch ("appsrc is-live=true format=time "
+      "min-latency=40000000 max-latency=40000000 caps=\"model/x-meshwave, "
+      "vertices=4, triangles=2, framerate=25/1, stream-format=packet\" ! "
+      "meshwavedec name=dec strategy=play ! fakesink", NULL);
   fail_unless (p != NULL);
-  collect_init (&c);
-  collect_attach (&c, p);
-  fail_unless (gst_element_set_state (p, GST_STATE_PLAYING) !=
+  fail_unless (gst_element_set_state (p, GST_STATE_PAUSED) !=
       GST_STATE_CHANGE_FAILURE);
-  fail_unless (gst_element_get_state (p, NULL, NULL, RUN_TIMEOUT) !=
-      GST_STATE_CHANGE_FAILURE);
+  dec = gst_bin_get_by_name (GST_BIN (p), "dec");
+  pad = gst_element_get_static_pad (dec, "src");
   q = gst_query_new_latency ();
-  fail_unless (gst_element_query (c.sink, q));
+  fail_unless (gst_pad_query (pad, q));
   gst_query_parse_latency (q, &live, &min, &max);
   gst_query_unref (q);
-  GST_INFO ("latency: live %d, min %" GST_TIME_FORMAT, live,
-      GST_TIME_ARGS (min));
   fail_unless (live);
-  fail_unless (min >= 10 * FRAME_NS, "latency %" GST_TIME_FORMAT,
+  fail_unless (min >= 80 * GST_MSECOND, "min %" GST_TIME_FORMAT,
       GST_TIME_ARGS (min));
-  wait_eos (p);
+  fail_unless (!GST_CLOCK_TIME_IS_VALID (max) || max > min, "max %"
+      GST_TIME_FORMAT " for min %" GST_TIME_FORMAT, GST_TIME_ARGS (max),
+      GST_TIME_ARGS (min));
   gst_element_set_state (p, GST_STATE_NULL);
-  g_mutex_lock (&c.lock);
-  fail_unless_equals_int (c.bufs->len, 60);
-  g_mutex_unlock (&c.lock);
+  gst_object_unref (pad);
+  gst_object_unref (dec);
   gst_object_unref (p);
-  collect_clear (&c);
+}
+
+GST_END_TEST;
+
+/* Live input with the default segment=0 (one tree, pushed at EOS): a
+ * WARNING says that the latency is that long and how to shorten it. */
+GST_START_TEST (test_live_whole_tree_warns)
+{
+  RunResult r;
+
+  run_result_init (&r);
+  fail_unless (run_pipeline ("meshtestsrc is-live=true num-buffers=10 ! "
+          "meshwaveenc ! fakesink name=sink sync=false", &r));
+  fail_unless (r.error == NULL);
+  fail_unless (run_result_has_warning (&r, "segment length"),
+      "no warning for a live stream coded as one tree");
+  run_result_clear (&r);
 }
 
 GST_END_TEST;
@@ -594,6 +661,8 @@ codec_pipelines_suite (void)
   tcase_add_test (tc, test_seek_segmented);
   tcase_add_test (tc, test_typefind_decodebin);
   tcase_add_test (tc, test_live_latency);
+  tcase_add_test (tc, test_live_whole_tree_warns);
+  tcase_add_test (tc, test_play_latency_range);
   tcase_add_test (tc, test_play_vs_wait_starved);
   tcase_add_test (tc, test_uniform_steps);
   return s;

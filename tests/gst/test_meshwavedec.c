@@ -239,6 +239,44 @@ GST_START_TEST (test_corrupt_packets)
 
 GST_END_TEST;
 
+/* Garbage: max-errors (default 10) packets dropped in a row, each with a
+ * warning, then an ERROR and a flow error, not a warning a packet until
+ * EOS; max-errors=-1 never fails. */
+GST_START_TEST (test_max_errors)
+{
+  TestStream ts;
+  guint8 junk[100];
+  guint i, k;
+
+  test_stream_encode (&ts, 20, 20, MW_ORDER_TIME, 0, 20);
+  for (i = 0; i < sizeof (junk); i++)
+    junk[i] = (guint8) (0x77 + 13 * i);
+  for (k = 0; k < 2; k++) {
+    GstHarness *h = dec_harness (&ts, k == 0 ? NULL : "max-errors=-1", FALSE);
+    GstBus *bus = harness_bus (h);
+    GstFlowReturn ret = GST_FLOW_OK;
+
+    for (i = 0; i < 40 && ret == GST_FLOW_OK; i++)
+      ret = gst_harness_push (h, gst_buffer_new_memdup (junk, sizeof (junk)));
+    if (k == 0) {
+      fail_unless_equals_int (ret, GST_FLOW_ERROR);
+      fail_unless_equals_int (i, 11);
+      fail_unless_equals_int (bus_count (bus, GST_MESSAGE_ERROR), 1);
+    } else {
+      /* (bus_count drops the other types: warnings first.) */
+      fail_unless_equals_int (ret, GST_FLOW_OK);
+      fail_unless_equals_int (bus_count (bus, GST_MESSAGE_WARNING), 40);
+      fail_unless_equals_int (bus_count (bus, GST_MESSAGE_ERROR), 0);
+    }
+    gst_element_set_bus (h->element, NULL);
+    gst_object_unref (bus);
+    gst_harness_teardown (h);
+  }
+  test_stream_clear (&ts);
+}
+
+GST_END_TEST;
+
 /* Lost packets (DISCONT on the next one): wait does not stall, frames keep
  * coming before the end of the stream. */
 GST_START_TEST (test_lost_packets_discont)
@@ -562,6 +600,7 @@ meshwavedec_suite (void)
   tcase_add_test (tc, test_frames_as_complete);
   tcase_add_test (tc, test_records_in);
   tcase_add_test (tc, test_corrupt_packets);
+  tcase_add_test (tc, test_max_errors);
   tcase_add_test (tc, test_lost_packets_discont);
   tcase_add_test (tc, test_gap);
   tcase_add_test (tc, test_no_header);
