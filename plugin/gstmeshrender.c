@@ -20,7 +20,13 @@
  * no less than keeps the mesh's box inside the view's on each axis, so a
  * character that walks out of its first box stays in view. With
  * `grid=cylinder` the scene is the subject, and follow keeps the first
- * frame's view.
+ * frame's view. first-frame keeps the first frame's box, centre included,
+ * so motion across the scene is visible (and may leave the view);
+ * per-frame refits every frame (the zoom then pumps with the mesh's
+ * extent); fixed fits the box given in #GstMeshRender:view-box instead of the
+ * mesh's, so that every clip rendered with the same settings gets the same
+ * view (a renderfarm's shots, a test's reference pictures). The y axis is
+ * up (like the cloth pattern and the OBJ files).
  *
  * ![cow carried five body lengths along x, default settings](images/follow-moving.png)
  * The cow (cow.pc2, 204 frames) carried five body lengths along x over its
@@ -33,13 +39,6 @@
  * `filesrc location=moving.pc2 ! meshcacheparse ! meshrender width=320
  * height=240 ! videoconvert ! pngenc ! multifilesink location=f%03d.png`,
  * and ImageMagick's `montage -tile 3x2` of those six frames.
- * first-frame keeps the first frame's box, centre included, so motion
- * across the scene is visible (and may leave the view); per-frame refits
- * every frame (the zoom then pumps with the mesh's extent);
- * fixed fits the box given in #GstMeshRender:view-box instead of the
- * mesh's, so that every clip rendered with the same settings gets the same
- * view (a renderfarm's shots, a test's reference pictures). The y axis is
- * up (like the cloth pattern and the OBJ files).
  *
  * Shading: smooth vertex normals, recomputed every frame from the topology
  * (area-weighted face normals), one directional light fixed to the camera
