@@ -47,16 +47,22 @@ typedef struct cli_args {
     const cli_opt *opts; /* terminated by a NULL name */
     const char *cmd;
     int positional_only; /* after "--" */
+    const char **words;  /* where positional words go, in order */
+    int max_words, nwords;
+    int id;              /* the option cli_next found: its index in opts */
+    const char *arg;     /* and its value, or NULL */
+    int bad;             /* cli_next printed a usage error */
 } cli_args;
 
-enum { CLI_ARG_DONE = -1, CLI_ARG_POSITIONAL = -2, CLI_ARG_BAD = -3 };
-
-void cli_args_init(cli_args *a, int argc, char **argv, const cli_opt *opts, const char *cmd);
-/* Returns the index of the next option in opts (with *arg its value or NULL),
- * CLI_ARG_POSITIONAL with *arg the word, CLI_ARG_DONE, or CLI_ARG_BAD after
- * printing a usage error. Options and positionals may be mixed; "-" is a
- * positional; "--" ends the options; "--name=value" is accepted. */
-int cli_next(cli_args *a, const char **arg);
+/* Positional words go into words[0 .. max_words) in the order given; one
+ * more is a usage error. */
+void cli_args_init(cli_args *a, int argc, char **argv, const cli_opt *opts, const char *cmd,
+                   const char **words, int max_words);
+/* Moves to the next option: 1 with a->id and a->arg set, 0 at the end or,
+ * with a->bad set, after printing a usage error. Options and positionals
+ * may be mixed; "-" is a positional; "--" ends the options; "--name=value"
+ * is accepted. */
+int cli_next(cli_args *a);
 
 /* Strict number parsing: the whole string, in [min, max]. Return CLI_OK or
  * print a usage error naming the flag and return CLI_USAGE. */

@@ -52,7 +52,8 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
     return CLI_USAGE;
 }
 
-void cli_args_init(cli_args *a, int argc, char **argv, const cli_opt *opts, const char *cmd)
+void cli_args_init(cli_args *a, int argc, char **argv, const cli_opt *opts, const char *cmd,
+                   const char **words, int max_words)
 {
     a->argc = argc;
     a->argv = argv;
@@ -60,21 +61,31 @@ void cli_args_init(cli_args *a, int argc, char **argv, const cli_opt *opts, cons
     a->opts = opts;
     a->cmd = cmd;
     a->positional_only = 0;
+    a->words = words;
+    a->max_words = max_words;
+    a->nwords = 0;
+    a->id = -1;
+    a->arg = NULL;
+    a->bad = 0;
 }
 
-int cli_next(cli_args *a, const char **arg)
+enum { ARG_DONE = -1, ARG_POSITIONAL = -2, ARG_BAD = -3 };
+
+/* The next option's index (*arg its value or NULL), ARG_POSITIONAL with
+ * *arg the word, ARG_DONE, or ARG_BAD after printing a usage error. */
+static int next_word(cli_args *a, const char **arg)
 {
     *arg = NULL;
     if (a->i >= a->argc)
-        return CLI_ARG_DONE;
+        return ARG_DONE;
     const char *w = a->argv[a->i++];
     if (a->positional_only || w[0] != '-' || w[1] == '\0') {
         *arg = w;
-        return CLI_ARG_POSITIONAL;
+        return ARG_POSITIONAL;
     }
     if (strcmp(w, "--") == 0) {
         a->positional_only = 1;
-        return cli_next(a, arg);
+        return next_word(a, arg);
     }
     int found = -1;
     const char *inline_value = NULL;
@@ -100,12 +111,12 @@ int cli_next(cli_args *a, const char **arg)
     }
     if (found < 0) {
         cli_usage_error(a->cmd, "unknown option '%s'", w);
-        return CLI_ARG_BAD;
+        return ARG_BAD;
     }
     if (!a->opts[found].has_arg) {
         if (inline_value) {
             cli_usage_error(a->cmd, "option '--%s' takes no value", a->opts[found].name);
-            return CLI_ARG_BAD;
+            return ARG_BAD;
         }
         return found;
     }
@@ -115,10 +126,29 @@ int cli_next(cli_args *a, const char **arg)
     }
     if (a->i >= a->argc) {
         cli_usage_error(a->cmd, "option '%s' needs a value", w);
-        return CLI_ARG_BAD;
+        return ARG_BAD;
     }
     *arg = a->argv[a->i++];
     return found;
+}
+
+int cli_next(cli_args *a)
+{
+    for (;;) {
+        int id = next_word(a, &a->arg);
+        if (id == ARG_POSITIONAL) {
+            if (a->nwords == a->max_words) {
+                cli_usage_error(a->cmd, "unexpected argument '%s'", a->arg);
+                a->bad = 1;
+                return 0;
+            }
+            a->words[a->nwords++] = a->arg;
+            continue;
+        }
+        a->bad = id == ARG_BAD;
+        a->id = id;
+        return id >= 0;
+    }
 }
 
 /* below: max itself is out of range. */

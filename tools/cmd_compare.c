@@ -42,25 +42,19 @@ int cmd_compare(int argc, char **argv)
 {
     const char *cmd = "compare";
     const char *paths[2] = {NULL, NULL}, *topology = NULL;
-    int npaths = 0, json = 0;
+    int json = 0;
     cli_args a;
-    cli_args_init(&a, argc, argv, compare_opts, cmd);
-    const char *arg;
-    int id;
-    while ((id = cli_next(&a, &arg)) != CLI_ARG_DONE) {
-        switch (id) {
-        case CLI_ARG_BAD: return CLI_USAGE;
-        case CLI_ARG_POSITIONAL:
-            if (npaths == 2)
-                return cli_usage_error(cmd, "unexpected argument '%s'", arg);
-            paths[npaths++] = arg;
-            break;
-        case O_TOPOLOGY: topology = arg; break;
+    cli_args_init(&a, argc, argv, compare_opts, cmd, paths, 2);
+    while (cli_next(&a)) {
+        switch (a.id) {
+        case O_TOPOLOGY: topology = a.arg; break;
         case O_JSON: json = 1; break;
         case O_HELP: fputs(compare_help, stdout); return CLI_OK;
         }
     }
-    if (npaths < 2)
+    if (a.bad)
+        return CLI_USAGE;
+    if (!paths[1])
         return cli_usage_error(cmd, "needs REFERENCE and TEST");
     if (strcmp(paths[0], "-") == 0 && strcmp(paths[1], "-") == 0)
         return cli_usage_error(cmd, "only one input can be stdin");

@@ -194,42 +194,36 @@ static int run(int argc, char **argv, int is_decode)
     source_opts so;
     source_default_opts(&so);
     cli_args a;
-    cli_args_init(&a, argc, argv, is_decode ? decode_opts : convert_opts, cmd);
-    const char *arg;
-    int id;
-    while ((id = cli_next(&a, &arg)) != CLI_ARG_DONE) {
-        switch (id) {
-        case CLI_ARG_BAD: return CLI_USAGE;
-        case CLI_ARG_POSITIONAL:
-            if (input)
-                return cli_usage_error(cmd, "unexpected argument '%s'", arg);
-            input = arg;
-            break;
-        case O_OUTPUT: output = arg; break;
-        case O_FORMAT: format = arg; break;
-        case O_TOPOLOGY: topology = arg; break;
-        case O_ANIMATION: so.scene.animation = arg; break;
-        case O_MESH: so.scene.mesh = arg; break;
+    cli_args_init(&a, argc, argv, is_decode ? decode_opts : convert_opts, cmd, &input, 1);
+    while (cli_next(&a)) {
+        switch (a.id) {
+        case O_OUTPUT: output = a.arg; break;
+        case O_FORMAT: format = a.arg; break;
+        case O_TOPOLOGY: topology = a.arg; break;
+        case O_ANIMATION: so.scene.animation = a.arg; break;
+        case O_MESH: so.scene.mesh = a.arg; break;
         case O_FPS:
-            if (cli_parse_scene_fps(cmd, arg, &so.scene) != CLI_OK)
+            if (cli_parse_scene_fps(cmd, a.arg, &so.scene) != CLI_OK)
                 return CLI_USAGE;
             break;
         case O_TRUNCATE:
-            if (cli_parse_u64(cmd, "--truncate", arg, 0, UINT64_MAX - 1, &so.truncate) != CLI_OK)
+            if (cli_parse_u64(cmd, "--truncate", a.arg, 0, UINT64_MAX - 1, &so.truncate) != CLI_OK)
                 return CLI_USAGE;
             break;
         case O_STRATEGY:
-            if (strcmp(arg, "wait") == 0)
+            if (strcmp(a.arg, "wait") == 0)
                 so.play = 0;
-            else if (strcmp(arg, "play") == 0)
+            else if (strcmp(a.arg, "play") == 0)
                 so.play = 1;
             else
-                return cli_usage_error(cmd, "--strategy: unknown value '%s' (wait or play)", arg);
+                return cli_usage_error(cmd, "--strategy: unknown value '%s' (wait or play)", a.arg);
             break;
         case O_VERBOSE: verbose = 1; break;
         case O_HELP: fputs(is_decode ? decode_help : convert_help, stdout); return CLI_OK;
         }
     }
+    if (a.bad)
+        return CLI_USAGE;
     if (!input)
         return cli_usage_error(cmd, is_decode ? "missing IN.mwv" : "missing INPUT");
     if (!output)

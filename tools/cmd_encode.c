@@ -222,39 +222,33 @@ int cmd_encode(int argc, char **argv)
     const char *levels = NULL;
     int verbose = 0, uniform = 0;
     cli_args a;
-    cli_args_init(&a, argc, argv, encode_opts, cmd);
-    const char *arg;
-    int id;
-    while ((id = cli_next(&a, &arg)) != CLI_ARG_DONE) {
-        switch (id) {
-        case CLI_ARG_BAD: return CLI_USAGE;
-        case CLI_ARG_POSITIONAL:
-            if (input)
-                return cli_usage_error(cmd, "unexpected argument '%s'", arg);
-            input = arg;
-            break;
-        case O_OUTPUT: output = arg; break;
-        case O_TOPOLOGY: topology = arg; break;
-        case O_FPS: fps = arg; break;
-        case O_ANIMATION: so.scene.animation = arg; break;
-        case O_MESH: so.scene.mesh = arg; break;
-        case O_RMSE: rmse = arg; break;
-        case O_BPFV: bpfv = arg; break;
-        case O_PROFILE: profile = arg; break;
-        case O_PREFILTER: prefilter = arg; break;
-        case O_TOLERANCE: tolerance = arg; break;
-        case O_KEEP: keep = arg; break;
-        case O_STEP: step = arg; break;
-        case O_ORDER: order = arg; break;
-        case O_SEGMENT: segment = arg; break;
-        case O_PACKET: packet = arg; break;
-        case O_EFFORT: effort = arg; break;
-        case O_LEVELS: levels = arg; break;
+    cli_args_init(&a, argc, argv, encode_opts, cmd, &input, 1);
+    while (cli_next(&a)) {
+        switch (a.id) {
+        case O_OUTPUT: output = a.arg; break;
+        case O_TOPOLOGY: topology = a.arg; break;
+        case O_FPS: fps = a.arg; break;
+        case O_ANIMATION: so.scene.animation = a.arg; break;
+        case O_MESH: so.scene.mesh = a.arg; break;
+        case O_RMSE: rmse = a.arg; break;
+        case O_BPFV: bpfv = a.arg; break;
+        case O_PROFILE: profile = a.arg; break;
+        case O_PREFILTER: prefilter = a.arg; break;
+        case O_TOLERANCE: tolerance = a.arg; break;
+        case O_KEEP: keep = a.arg; break;
+        case O_STEP: step = a.arg; break;
+        case O_ORDER: order = a.arg; break;
+        case O_SEGMENT: segment = a.arg; break;
+        case O_PACKET: packet = a.arg; break;
+        case O_EFFORT: effort = a.arg; break;
+        case O_LEVELS: levels = a.arg; break;
         case O_UNIFORM: uniform = 1; break;
         case O_VERBOSE: verbose = 1; break;
         case O_HELP: fputs(encode_help, stdout); return CLI_OK;
         }
     }
+    if (a.bad)
+        return CLI_USAGE;
     if (!input)
         return cli_usage_error(cmd, "missing INPUT");
     if (!output)

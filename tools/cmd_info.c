@@ -95,22 +95,16 @@ int cmd_info(int argc, char **argv)
     const char *input = NULL;
     int schedule = 0, json = 0;
     cli_args a;
-    cli_args_init(&a, argc, argv, info_opts, cmd);
-    const char *arg;
-    int id;
-    while ((id = cli_next(&a, &arg)) != CLI_ARG_DONE) {
-        switch (id) {
-        case CLI_ARG_BAD: return CLI_USAGE;
-        case CLI_ARG_POSITIONAL:
-            if (input)
-                return cli_usage_error(cmd, "unexpected argument '%s'", arg);
-            input = arg;
-            break;
+    cli_args_init(&a, argc, argv, info_opts, cmd, &input, 1);
+    while (cli_next(&a)) {
+        switch (a.id) {
         case O_SCHEDULE: schedule = 1; break;
         case O_JSON: json = 1; break;
         case O_HELP: fputs(info_help, stdout); return CLI_OK;
         }
     }
+    if (a.bad)
+        return CLI_USAGE;
     if (!input)
         return cli_usage_error(cmd, "missing IN.mwv");
     if (cli_kind_is_scene(cli_kind(input, NULL)))

@@ -41,33 +41,27 @@ int cmd_simulate(int argc, char **argv)
     uint32_t frames = 400, resolution = 0;
     double fps = 25.0;
     cli_args a;
-    cli_args_init(&a, argc, argv, simulate_opts, cmd);
-    const char *arg;
-    int id;
-    while ((id = cli_next(&a, &arg)) != CLI_ARG_DONE) {
-        switch (id) {
-        case CLI_ARG_BAD: return CLI_USAGE;
-        case CLI_ARG_POSITIONAL:
-            if (pattern)
-                return cli_usage_error(cmd, "unexpected argument '%s'", arg);
-            pattern = arg;
-            break;
-        case O_OUTPUT: output = arg; break;
+    cli_args_init(&a, argc, argv, simulate_opts, cmd, &pattern, 1);
+    while (cli_next(&a)) {
+        switch (a.id) {
+        case O_OUTPUT: output = a.arg; break;
         case O_FRAMES:
-            if (cli_parse_u32(cmd, "--frames", arg, 1, 1u << 24, &frames) != CLI_OK)
+            if (cli_parse_u32(cmd, "--frames", a.arg, 1, 1u << 24, &frames) != CLI_OK)
                 return CLI_USAGE;
             break;
         case O_RESOLUTION:
-            if (cli_parse_u32(cmd, "--resolution", arg, 0, 1u << 24, &resolution) != CLI_OK)
+            if (cli_parse_u32(cmd, "--resolution", a.arg, 0, 1u << 24, &resolution) != CLI_OK)
                 return CLI_USAGE;
             break;
         case O_FPS:
-            if (cli_parse_double(cmd, "--fps", arg, MW_FPS_MIN, MW_FPS_MAX, &fps) != CLI_OK)
+            if (cli_parse_double(cmd, "--fps", a.arg, MW_FPS_MIN, MW_FPS_MAX, &fps) != CLI_OK)
                 return CLI_USAGE;
             break;
         case O_HELP: fputs(simulate_help, stdout); return CLI_OK;
         }
     }
+    if (a.bad)
+        return CLI_USAGE;
     if (!pattern)
         return cli_usage_error(cmd, "missing the pattern (cloth or wave)");
     mw_pattern p;
