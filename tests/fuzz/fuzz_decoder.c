@@ -12,14 +12,19 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
-/* Takes frames while the decoder has them and the budget lasts. */
+/* The decoder sums a frame in blocks of this many vertices (MW_DSP_BLOCK in
+ * lib/src/dsp/dsp.h), so a frame of 4 vertices costs as much as one of 256. */
+#define SYNTH_BLOCK 256
+
+/* Takes frames while the decoder has them and the budget lasts; a frame
+ * costs its vertices rounded up to whole blocks. */
 static void pull_frames(mw_decoder *dec, mw_frame_mode mode, float *frame, int64_t *budget)
 {
     mw_stream_info info;
     uint64_t f;
     while (mw_decoder_get_info(dec, &info) == MW_OK && *budget > 0 &&
            mw_decoder_get_frame(dec, mode, frame, &f) == MW_OK)
-        *budget -= info.num_vertices;
+        *budget -= ((int64_t)info.num_vertices + SYNTH_BLOCK - 1) / SYNTH_BLOCK * SYNTH_BLOCK;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -39,8 +44,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     float *frame = NULL;
     uint32_t frame_vertices = 0;
-    /* Vertex positions the target may pull; the seeds need up to 91 x 150. */
-    int64_t budget = 1 << 14;
+    /* Vertex positions the target may pull, counted in whole blocks: 150
+     * frames of up to 256 vertices (all of every seed but v2-steps, whose
+     * 400 frames of 19 vertices are the same path), 10 frames of 4096. */
+    int64_t budget = 150 * SYNTH_BLOCK;
     size_t pos = 0;
     while (pos < size) {
         const uint8_t *payload;
