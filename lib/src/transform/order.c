@@ -151,8 +151,12 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
         size_t f, l;
         mw_bspline_basis(b, L->nodes[i].row, w, &f, &l);
         /* The node's effect on positions: its samples, integrated once per
-         * order of the pre-filter, over the real frames. */
-        memset(eff, 0, n * sizeof(*eff));
+         * order of the pre-filter, over the real frames. It is zero before
+         * the support, and without a pre-filter after it too; zeros add
+         * exactly nothing, so only frames f .. last are summed, which keeps
+         * a long segment's layout from costing frames x nodes. */
+        size_t last = pf == MW_PREFILTER_POSITION && l < n ? l : n - 1;
+        memset(eff + f, 0, (last - f + 1) * sizeof(*eff));
         for (size_t t = f; t <= l && t < n; t++) {
             eff[t] = w[t - f];
             if (w[t - f] != 0.0) {
@@ -162,10 +166,10 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
             }
         }
         for (int p = 0; p < (int)pf; p++)
-            for (uint32_t t = 1; t < n; t++)
+            for (size_t t = f + 1; t <= last; t++)
                 eff[t] += eff[t - 1];
         double e2 = 0;
-        for (uint32_t t = 0; t < n; t++)
+        for (size_t t = f; t <= last; t++)
             e2 += eff[t] * eff[t];
         L->norm[i] = sqrt(e2);
     }
