@@ -7,6 +7,7 @@ test_env.set('MESHWAVE_SOURCE', meson.project_source_root())
 
 unit_tests = {
   'bspline' : 'wavelet',
+  'layout' : 'wavelet',
   'entropy' : 'entropy',
   'bitio' : 'entropy',
   'meshio' : 'meshio',

@@ -1,0 +1,77 @@
+/*
+ * Segment layouts (lib/src/transform/order.c): each node's norm, which sets
+ * its quantiser step and so every decoded bit, against its definition
+ * computed here the long way: the node's samples over all n frames,
+ * integrated once per order of the pre-filter over all of them, and the
+ * sum of squares over all of them. The layout sums only the frames the
+ * effect can reach; the norms must be the same bits.
+ */
+#include "transform/bspline.h"
+#include "transform/order.h"
+#include "check.h"
+
+#include <math.h>
+#include <string.h>
+
+static double *dalloc(size_t n)
+{
+    double *p = calloc(n ? n : 1, sizeof(*p));
+    if (!p) {
+        fprintf(stderr, "out of memory\n");
+        exit(1);
+    }
+    return p;
+}
+
+static void check_norms(uint32_t n, mw_order order, mw_prefilter pf, uint32_t levels)
+{
+    mw_layout L;
+    int r = mw_layout_build(&L, n, order, pf, levels);
+    CHECKF(r == MW_OK, "n %u order %d pf %d levels %u: %d\n", n, order, pf, levels, r);
+    if (r != MW_OK)
+        return;
+    mw_bspline *b = NULL;
+    CHECK(mw_bspline_create(&b, L.J, L.j0) == 0);
+    if (!b) {
+        mw_layout_free(&L);
+        return;
+    }
+    double *w = dalloc(mw_bspline_length(L.J));
+    double *eff = dalloc(n);
+    uint32_t differ = 0;
+    for (uint32_t i = 0; i < L.count; i++) {
+        size_t f, l;
+        mw_bspline_basis(b, L.nodes[i].row, w, &f, &l);
+        memset(eff, 0, n * sizeof(*eff));
+        for (size_t t = f; t <= l && t < n; t++)
+            eff[t] = w[t - f];
+        for (int p = 0; p < (int)pf; p++)
+            for (uint32_t t = 1; t < n; t++)
+                eff[t] += eff[t - 1];
+        double e2 = 0;
+        for (uint32_t t = 0; t < n; t++)
+            e2 += eff[t] * eff[t];
+        double ref = sqrt(e2);
+        differ += memcmp(&ref, &L.norm[i], sizeof(ref)) != 0;
+    }
+    CHECKF(differ == 0, "n %u order %d pf %d levels %u: %u of %u norms differ\n", n, order,
+           pf, levels, differ, L.count);
+    free(w);
+    free(eff);
+    mw_bspline_destroy(&b);
+    mw_layout_free(&L);
+}
+
+int main(void)
+{
+    /* Lengths at, below and just past a power of two plus 3, one of them
+     * long enough that a node's support is a small part of the segment. */
+    static const uint32_t lengths[] = {1, 4, 5, 24, 37, 131, 150, 400, 1027, 3000};
+    static const uint32_t levels[] = {1, 3, MW_MAX_LEVELS};
+    for (size_t a = 0; a < sizeof(lengths) / sizeof(lengths[0]); a++)
+        for (int order = MW_ORDER_TIME; order <= MW_ORDER_PROGRESSIVE; order++)
+            for (int pf = MW_PREFILTER_POSITION; pf <= MW_PREFILTER_ACCELERATION; pf++)
+                for (size_t c = 0; c < sizeof(levels) / sizeof(levels[0]); c++)
+                    check_norms(lengths[a], (mw_order)order, (mw_prefilter)pf, levels[c]);
+    return check_done();
+}
