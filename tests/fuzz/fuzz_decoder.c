@@ -33,7 +33,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     mw_decoder_default_settings(&s);
     /* Bounds on the work per input, as dav1d's fuzzers bound the frame
      * size: a small mesh, little coefficient memory, and a budget of
-     * synthesised vertex positions (frames times vertices) below. The
+     * synthesised vertex positions (frames times whole blocks) below. The
      * triangle limit stays high: topology setup is a path of its own, and
      * at 2^17 triangles a step worse than n log n shows as a timeout. */
     s.max_vertices = 1u << 12;
