@@ -13,16 +13,6 @@
 #include <math.h>
 #include <string.h>
 
-static double *dalloc(size_t n)
-{
-    double *p = calloc(n ? n : 1, sizeof(*p));
-    if (!p) {
-        fprintf(stderr, "out of memory\n");
-        exit(1);
-    }
-    return p;
-}
-
 static void check_norms(uint32_t n, mw_order order, mw_prefilter pf, uint32_t levels)
 {
     mw_layout L;
@@ -36,10 +26,11 @@ static void check_norms(uint32_t n, mw_order order, mw_prefilter pf, uint32_t le
         mw_layout_free(&L);
         return;
     }
-    double *w = dalloc(mw_bspline_length(L.J));
-    double *eff = dalloc(n);
+    double *w = calloc(mw_bspline_length(L.J), sizeof(*w));
+    double *eff = calloc(n, sizeof(*eff));
+    CHECK(w && eff);
     uint32_t differ = 0;
-    for (uint32_t i = 0; i < L.count; i++) {
+    for (uint32_t i = 0; w && eff && i < L.count; i++) {
         size_t f, l;
         mw_bspline_basis(b, L.nodes[i].row, w, &f, &l);
         memset(eff, 0, n * sizeof(*eff));
