@@ -1,5 +1,5 @@
 /*
- * Endpoint-interpolating cubic B-spline wavelets (lib/src/bspline.c): the
+ * Endpoint-interpolating cubic B-spline wavelets (lib/src/transform/bspline.c): the
  * matrices against their definitions, computed here independently where
  * possible (Cox-de Boor evaluation, dense Gaussian elimination), and the
  * banded transforms against the dense matrices.
