@@ -26,7 +26,7 @@ extern "C" {
 
 /* Version of the .mwv bitstream this library writes. It reads this one and
  * every earlier one back to MW_FORMAT_VERSION_OLDEST. */
-#define MW_FORMAT_VERSION 3
+#define MW_FORMAT_VERSION 4
 #define MW_FORMAT_VERSION_OLDEST 1
 
 /* The library version as MW_VERSION_NUMBER computes it, and as "0.2.0". */

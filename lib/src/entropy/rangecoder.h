@@ -12,6 +12,9 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#if defined(__SSE2__) && defined(__GNUC__)
+#include <emmintrin.h>
+#endif
 
 /* Probability that the next bit is 0, adapted at two rates and averaged.
  * slow_frac and count are internal: eight more bits of slow (its steps are
@@ -38,6 +41,20 @@ typedef struct mw_uintmodel {
 
 void mw_uintmodel_init(mw_uintmodel *m);
 
+/* An adaptive model of a 16-symbol alphabet (format version 4), which codes
+ * a small value in one step where the binary models take several: cum[i]
+ * is 32768 times the probability of a symbol below i (cum[0] = 0, an
+ * implicit cum[16] = 32768), and every symbol keeps a share of at least 1.
+ * count: symbols seen (saturating), which sets the adaptation rate. */
+#define MW_SYM_N 16
+#define MW_SYM_BITS 15
+typedef struct mw_symmodel {
+    uint16_t cum[MW_SYM_N];
+    uint8_t count;
+} mw_symmodel;
+
+void mw_symmodel_init(mw_symmodel *m); /* every symbol 1/16 */
+
 typedef struct mw_rc_enc {
     uint8_t *buf;      /* grows as needed; owned */
     size_t size, cap;
@@ -52,6 +69,7 @@ void mw_rc_enc_init(mw_rc_enc *e);
 static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit);
 void mw_rc_encode_bypass(mw_rc_enc *e, uint32_t value, int nbits); /* nbits <= 16 */
 void mw_rc_encode_uint(mw_rc_enc *e, mw_uintmodel *m, uint32_t value);
+static inline void mw_rc_encode_symbol(mw_rc_enc *e, mw_symmodel *m, unsigned sym); /* < 16 */
 /* Flushes; returns 0, or -1 if an allocation failed. The bytes are e->buf[0..size). */
 int mw_rc_enc_finish(mw_rc_enc *e);
 void mw_rc_enc_free(mw_rc_enc *e);
@@ -66,6 +84,7 @@ void mw_rc_dec_init(mw_rc_dec *d, const uint8_t *buf, size_t size);
 static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m);
 static inline uint32_t mw_rc_decode_bypass(mw_rc_dec *d, int nbits);
 static inline uint32_t mw_rc_decode_uint(mw_rc_dec *d, mw_uintmodel *m);
+static inline unsigned mw_rc_decode_symbol(mw_rc_dec *d, mw_symmodel *m);
 
 /* Estimated cost in 1/256 bit of coding bit with model m, and the update
  * coding it would make (encoder decisions that simulate the coder): inline
@@ -74,6 +93,8 @@ static inline uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit);
 static inline void mw_bitmodel_learn(mw_bitmodel *m, int bit);
 uint32_t mw_uintmodel_cost(const mw_uintmodel *m, uint32_t value);
 void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value);
+static inline uint32_t mw_symmodel_cost(const mw_symmodel *m, unsigned sym);
+static inline void mw_symmodel_learn(mw_symmodel *m, unsigned sym);
 
 /* ---- inline: a decision costs a few instructions, and the coefficient
  * coders make one or more per value, so these are in the header ---- */
@@ -86,8 +107,10 @@ void mw_uintmodel_learn(mw_uintmodel *m, uint32_t value);
 
 #if defined(__GNUC__)
 #define MW_RC_LIKELY(x) __builtin_expect(!!(x), 1)
+#define MW_RC_UNLIKELY(x) __builtin_expect(!!(x), 0)
 #else
 #define MW_RC_LIKELY(x) (x)
+#define MW_RC_UNLIKELY(x) (x)
 #endif
 
 /* Adaptation shifts by count (rangecoder.c explains). */
@@ -108,17 +131,17 @@ static inline void mw_bitmodel_adapt(mw_bitmodel *m, uint32_t mask, unsigned sf,
 {
     uint32_t f = m->fast;
     uint32_t s = (uint32_t)m->slow << 8 | m->slow_frac;
-    uint32_t f0 = f + (((1u << MW_RC_PROB_BITS) - f) >> sf), f1 = f - (f >> sf);
-    uint32_t s0 = s + (((1u << (MW_RC_PROB_BITS + 8)) - s) >> ss), s1 = s - (s >> ss);
-    /* Both outcomes' next P(0), computed before the bit is known, so that
-     * the bit only selects (and a decision reads its P(0) in one load). */
-    uint32_t p0 = ((f0 + (s0 >> 8)) >> 1) | 1, p1 = ((f1 + (s1 >> 8)) >> 1) | 1;
-    f = f0 ^ ((f0 ^ f1) & mask);
-    s = s0 ^ ((s0 ^ s1) & mask);
+    /* Only the outcome seen: the distance to move is f >> sf toward 0 for
+     * a 1, (2^16 - f) >> sf toward 2^16 for a 0; the bit picks the
+     * distance and negates it ((d ^ mask) - mask), with no branch. */
+    uint32_t xf = f ^ ((f ^ ((1u << MW_RC_PROB_BITS) - f)) & ~mask);
+    uint32_t xs = s ^ ((s ^ ((1u << (MW_RC_PROB_BITS + 8)) - s)) & ~mask);
+    f += ((xf >> sf) ^ mask) - mask;
+    s += ((xs >> ss) ^ mask) - mask;
     m->fast = (uint16_t)f;
     m->slow = (uint16_t)(s >> 8);
     m->slow_frac = (uint8_t)s;
-    m->p0 = (uint16_t)(p0 ^ ((p0 ^ p1) & mask));
+    m->p0 = (uint16_t)(((f + (s >> 8)) >> 1) | 1);
 }
 
 static inline void mw_bitmodel_update(mw_bitmodel *m, uint32_t mask)
@@ -141,19 +164,105 @@ static inline void mw_bitmodel_learn(mw_bitmodel *m, int bit)
 /* -log2((32768 + 256 i + 128) / 65536) in 1/256 bit (rangecoder.c). */
 extern const uint8_t mw_rc_cost_table[128];
 
-static inline uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
+/* The cost in 1/256 bit of an event of probability p / 65536, p in
+ * [1, 65535]: whole bits until its top bit is bit 15, then the table for
+ * the next seven. */
+static inline uint32_t mw_rc_prob_cost(uint32_t p)
 {
-    uint32_t p = mw_bitmodel_p0(m);
-    if (bit)
-        p = (1u << MW_RC_PROB_BITS) - p;
-    /* p in [1, 65535]: whole bits until its top bit is bit 15, then the
-     * table for the next seven. */
     uint32_t cost = 0;
     while (p < 1u << (MW_RC_PROB_BITS - 1)) {
         p <<= 1;
         cost += 256;
     }
     return cost + mw_rc_cost_table[(p >> 8) & 127];
+}
+
+static inline uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
+{
+    uint32_t p = mw_bitmodel_p0(m);
+    if (bit)
+        p = (1u << MW_RC_PROB_BITS) - p;
+    return mw_rc_prob_cost(p);
+}
+
+/* ---- the 16-symbol model ---- */
+
+/* Symbol sym's share of 32768, at least 1. */
+static inline uint32_t mw_symmodel_freq(const mw_symmodel *m, unsigned sym)
+{
+    uint32_t next = sym + 1 < MW_SYM_N ? m->cum[sym + 1] : 1u << MW_SYM_BITS;
+    return next - m->cum[sym];
+}
+
+static inline uint32_t mw_symmodel_cost(const mw_symmodel *m, unsigned sym)
+{
+    return mw_rc_prob_cost(mw_symmodel_freq(m, sym) << (MW_RC_PROB_BITS - MW_SYM_BITS));
+}
+
+/* Adaptation rates by count (rangecoder.c). */
+extern const uint8_t mw_sym_rate[256];
+
+/* Every cum[i] moves a fraction 2^-rate of the way to its target: i for
+ * i <= sym, 32768 - (16 - i) above. Neighbouring targets lie at least 1
+ * apart, so every share stays at least 1 (with floor rounding the new gap
+ * exceeds g (1 - 2^-rate) + 2^-rate - 1 >= 0 for an old gap g >= 1), and
+ * no cum leaves [0, 32767]. floor((t - c) / 2^rate) is taken as
+ * ((t - c + 32768) >> rate) - (32768 >> rate) in 16 unsigned bits (t - c +
+ * 32768 lies in [1, 65535]): the same on every machine, and a loop that
+ * compilers turn into a few vector instructions. A fresh model learns at
+ * about 1 / (count + 4), then settles at 2^-7. */
+static inline void mw_symmodel_learn(mw_symmodel *m, unsigned sym)
+{
+    unsigned c = m->count, rate = mw_sym_rate[c];
+    uint16_t bias = (uint16_t)(32768u >> rate);
+#if defined(__SSE2__) && defined(__GNUC__)
+    /* The same sums in eight 16-bit lanes, two vectors a model (C's
+     * promotion to int keeps compilers from finding this alone). */
+    const __m128i iota0 = _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m128i iota1 = _mm_setr_epi16(8, 9, 10, 11, 12, 13, 14, 15);
+    const __m128i up = _mm_set1_epi16((short)(32768 - MW_SYM_N)), half = _mm_set1_epi16((short)0x8000);
+    __m128i s16 = _mm_set1_epi16((short)sym), sh = _mm_cvtsi32_si128((int)rate);
+    __m128i vb = _mm_set1_epi16((short)bias);
+    __m128i *p = (__m128i *)m->cum;
+    __m128i c0 = _mm_loadu_si128(p), c1 = _mm_loadu_si128(p + 1);
+    __m128i t0 = _mm_add_epi16(iota0, _mm_and_si128(_mm_cmpgt_epi16(iota0, s16), up));
+    __m128i t1 = _mm_add_epi16(iota1, _mm_and_si128(_mm_cmpgt_epi16(iota1, s16), up));
+    __m128i x0 = _mm_sub_epi16(_mm_add_epi16(t0, half), c0);
+    __m128i x1 = _mm_sub_epi16(_mm_add_epi16(t1, half), c1);
+    c0 = _mm_sub_epi16(_mm_add_epi16(c0, _mm_srl_epi16(x0, sh)), vb);
+    c1 = _mm_sub_epi16(_mm_add_epi16(c1, _mm_srl_epi16(x1, sh)), vb);
+    _mm_storeu_si128(p, c0);
+    _mm_storeu_si128(p + 1, c1);
+#else
+    for (unsigned i = 0; i < MW_SYM_N; i++) {
+        uint16_t t = (uint16_t)(i > sym ? 32768u - MW_SYM_N + i : i);
+        uint16_t x = (uint16_t)(t + 32768u - m->cum[i]);
+        m->cum[i] = (uint16_t)(m->cum[i] + (x >> rate) - bias);
+    }
+#endif
+    m->count = (uint8_t)(c + (c < 255));
+}
+
+/* The number of cum[i] <= v. */
+static inline unsigned mw_symmodel_rank(const mw_symmodel *m, uint32_t v)
+{
+#if defined(__SSE2__) && defined(__GNUC__)
+    /* Every cum is below 32768: a v above compares as 32767, and the
+     * signed 16-bit compare is exact. */
+    __m128i vv = _mm_set1_epi16((short)(v < 32767 ? v : 32767));
+    const __m128i *p = (const __m128i *)m->cum;
+    __m128i g0 = _mm_cmpgt_epi16(_mm_loadu_si128(p), vv);
+    __m128i g1 = _mm_cmpgt_epi16(_mm_loadu_si128(p + 1), vv);
+    /* cum rises: the lanes above v are the top ones, and the first of
+     * them is the count below (a bit scan; 16 when there is none) */
+    unsigned above = (unsigned)_mm_movemask_epi8(_mm_packs_epi16(g0, g1));
+    return (unsigned)__builtin_ctz(above | 1u << MW_SYM_N);
+#else
+    unsigned n = 0;
+    for (unsigned i = 0; i < MW_SYM_N; i++)
+        n += m->cum[i] <= v;
+    return n;
+#endif
 }
 
 static inline uint8_t mw_rc_dec_byte(mw_rc_dec *d)
@@ -164,8 +273,23 @@ static inline uint8_t mw_rc_dec_byte(mw_rc_dec *d)
     return 0;
 }
 
+/* Every decision leaves range >= 2^8 and every symbol >= 2^9, so at most
+ * two bytes come in. Whether one, two or none is as unpredictable as the
+ * data; taken without a branch, a guess the processor gets wrong does not
+ * throw away the work of the decisions around it. Near the end of the
+ * buffer, the loop (which notices reading past it). */
 static inline void mw_rc_dec_normalize(mw_rc_dec *d)
 {
+    if (MW_RC_LIKELY(d->end - d->buf >= 2)) {
+        unsigned n = (d->range < MW_RC_TOP) + (d->range < (MW_RC_TOP >> 8));
+        uint64_t next = (uint64_t)d->buf[0] << 8 | d->buf[1];
+        /* shifted in 64 bits, then back by 16 - 8n: one shift count */
+        unsigned back = 16 - 8 * n;
+        d->code = (uint32_t)(((uint64_t)d->code << 16 | next) >> back);
+        d->range = (uint32_t)((uint64_t)d->range << 16 >> back);
+        d->buf += n;
+        return;
+    }
     while (d->range < MW_RC_TOP) {
         d->range <<= 8;
         d->code = d->code << 8 | mw_rc_dec_byte(d);
@@ -181,6 +305,22 @@ static inline int mw_rc_decode_bit(mw_rc_dec *d, mw_bitmodel *m)
     mw_bitmodel_update(m, mask);
     mw_rc_dec_normalize(d);
     return (int)(mask & 1);
+}
+
+/* A symbol: with r = range >> 15, symbol s keeps [r cum[s], r cum[s + 1])
+ * of the range, the last one everything from r cum[15] on. The decoder
+ * finds s as the number of cum[i] <= code / r, less one: one division and
+ * a count with no branch, where a search would branch on the data. */
+static inline unsigned mw_rc_decode_symbol(mw_rc_dec *d, mw_symmodel *m)
+{
+    uint32_t r = d->range >> MW_SYM_BITS;
+    unsigned s = mw_symmodel_rank(m, d->code / r) - 1;
+    uint32_t lo = r * m->cum[s];
+    d->code -= lo;
+    d->range = s + 1 < MW_SYM_N ? r * (m->cum[s + 1] - m->cum[s]) : d->range - lo;
+    mw_symmodel_learn(m, s);
+    mw_rc_dec_normalize(d);
+    return s;
 }
 
 /* On data no encoder wrote, code may reach range; every step below stays
@@ -315,6 +455,15 @@ static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
     mw_rc_enc_normalize(e);
 }
 
+static inline void mw_rc_encode_symbol(mw_rc_enc *e, mw_symmodel *m, unsigned sym)
+{
+    uint32_t r = e->range >> MW_SYM_BITS;
+    uint32_t lo = r * m->cum[sym];
+    e->low += lo;
+    e->range = sym + 1 < MW_SYM_N ? r * (m->cum[sym + 1] - m->cum[sym]) : e->range - lo;
+    mw_symmodel_learn(m, sym);
+    mw_rc_enc_normalize(e);
+}
 
 /* mw_rc_decode_skewed_bit's twin: the same as mw_rc_encode_bit, branching
  * on the bit. */
