@@ -437,9 +437,9 @@ static float *traversal_frame(const mw_anim *a, const mw_topology *t, uint32_t f
     return pos;
 }
 
-/* Format version 3 keys (one coefficient-coder node) against version 1's
- * grid coding: the same positions, fewer bytes on a draped cloth; a node
- * key is corrupt in an older stream; a grid too fine for the coefficient
+/* Node keys (one coefficient-coder node, from format version 3) against
+ * version 1's grid coding: the same positions, fewer bytes on a draped
+ * cloth; a node key is corrupt in a stream older than version 3; a grid too fine for the coefficient
  * coder falls back to the old coding; every truncation is corrupt. */
 static void test_keys(void)
 {
@@ -483,9 +483,12 @@ static void test_keys(void)
         mw_reader r;
         mw_reader_init(&r, node.buf, node.size);
         int err = mw_key_read(&r, &t, tab, version, back);
-        CHECKF(version >= 3 ? err == MW_OK : err == MW_ECORRUPT, "version %d: %d", version, err);
-        if (version >= 3)
+        /* Version 3 codes a node's values otherwise (binary decisions, not
+         * version 4's symbols): read as one, the key is noise or corrupt. */
+        if (version == MW_FORMAT_VERSION)
             CHECK(err == MW_OK && memcmp(back, dec_node, n * sizeof(float)) == 0);
+        else if (version < 3)
+            CHECKF(err == MW_ECORRUPT, "version %d: %d", version, err);
         mw_reader_init(&r, grid.buf, grid.size);
         CHECK(mw_key_read(&r, &t, tab, version, back) == MW_OK &&
               memcmp(back, dec_grid, n * sizeof(float)) == 0);

@@ -370,6 +370,120 @@ static void test_rc_uint_range(void)
     mw_rc_enc_free(&e);
 }
 
+/* ---- the 16-symbol model (format version 4) ---- */
+
+static int shares_valid(const mw_symmodel *m)
+{
+    if (m->cum[0] != 0)
+        return 0;
+    for (unsigned i = 0; i < MW_SYM_N; i++)
+        if (mw_symmodel_freq(m, i) < 1 || mw_symmodel_freq(m, i) > 32768)
+            return 0;
+    return 1;
+}
+
+/* Symbols drawn from a distribution that changes halfway, mixed with
+ * binary decisions and raw bits as the coefficient coder mixes them, come
+ * back exactly, and the decoder reads exactly the bytes written. */
+static void test_symbols_roundtrip(void)
+{
+    enum { N = 60000 };
+    static unsigned sym[N], bit[N], raw[N];
+    for (int pattern = 0; pattern < 3; pattern++) {
+        rng_state = 100 + (uint64_t)pattern;
+        for (int i = 0; i < N; i++) {
+            double u = rng_unit();
+            if (pattern == 0) /* uniform */
+                sym[i] = (unsigned)(rng() % MW_SYM_N);
+            else if (pattern == 1) /* geometric, then reversed */
+                sym[i] = i < N / 2 ? (unsigned)(-log2(1 - u * 0.99998)) % MW_SYM_N
+                                   : MW_SYM_N - 1 - (unsigned)(-log2(1 - u * 0.99998)) % MW_SYM_N;
+            else /* one symbol throughout, then every other one in turn */
+                sym[i] = i < N - 64 ? 3 : (unsigned)i % MW_SYM_N;
+            bit[i] = rng_unit() < 0.2;
+            raw[i] = (unsigned)(rng() & 7);
+        }
+        mw_symmodel ms[2];
+        mw_bitmodel mb;
+        mw_symmodel_init(&ms[0]);
+        mw_symmodel_init(&ms[1]);
+        mw_bitmodel_init(&mb);
+        mw_rc_enc e;
+        mw_rc_enc_init(&e);
+        int valid = 1;
+        for (int i = 0; i < N; i++) {
+            mw_rc_encode_symbol(&e, &ms[i & 1], sym[i]);
+            valid &= shares_valid(&ms[i & 1]);
+            if (i % 3 == 0)
+                mw_rc_encode_bit(&e, &mb, (int)bit[i]);
+            if (i % 5 == 0)
+                mw_rc_encode_bypass(&e, raw[i], 3);
+        }
+        CHECK(mw_rc_enc_finish(&e) == 0);
+        CHECKF(valid, "pattern %d: a symbol's share left [1, 32768]", pattern);
+        mw_symmodel_init(&ms[0]);
+        mw_symmodel_init(&ms[1]);
+        mw_bitmodel_init(&mb);
+        uint8_t *buf = exact_copy(e.buf, e.size);
+        mw_rc_dec d;
+        mw_rc_dec_init(&d, buf, e.size);
+        int bad = 0;
+        for (int i = 0; i < N; i++) {
+            bad += mw_rc_decode_symbol(&d, &ms[i & 1]) != sym[i];
+            if (i % 3 == 0)
+                bad += mw_rc_decode_bit(&d, &mb) != (int)bit[i];
+            if (i % 5 == 0)
+                bad += mw_rc_decode_bypass(&d, 3) != raw[i];
+        }
+        CHECKF(bad == 0 && !d.error && d.buf == d.end, "pattern %d: %d wrong, error %d", pattern,
+               bad, d.error);
+        /* Nearly one symbol: the bytes are the raw bits (3 every fifth
+         * symbol) and the decisions (under a bit each), and a few hundred
+         * bytes at most for all the symbols, not the 4 bits each of a
+         * flat model. */
+        if (pattern == 2)
+            CHECKF(e.size * 8 < 3 * (size_t)(N / 5) + N / 3 + 2000, "%zu bytes", e.size);
+        free(buf);
+        mw_rc_enc_free(&e);
+    }
+}
+
+/* The model's arithmetic against values worked out by hand from
+ * doc/format.md, and the SSE2 forms against the portable ones. */
+static void test_symmodel_arithmetic(void)
+{
+    mw_symmodel m;
+    mw_symmodel_init(&m);
+    CHECK(m.cum[1] == 2048 && m.cum[15] == 30720 && mw_symmodel_freq(&m, 15) == 2048);
+    CHECK(abs((int)mw_symmodel_cost(&m, 0) - 4 * 256) <= 2); /* 4 bits, in 1/256 */
+    /* symbol 0 at count 0 (rate 2): cum[1] = 2048 + floor((32753 - 2048) / 4) */
+    mw_symmodel_learn(&m, 0);
+    CHECK(m.cum[0] == 0 && m.cum[1] == 2048 + 7676 && m.cum[15] == 30720 + 511 && m.count == 1);
+    /* symbol 15: cum[i] moves toward i, e.g. cum[15] = 31231 + floor((15 - 31231) / 4) */
+    mw_symmodel_learn(&m, 15);
+    CHECK(m.cum[15] == 31231 - 7804 && m.cum[1] == 9724 - 2431);
+    /* the rate slows from 2^-2 to 2^-7 as the model learns */
+    CHECK(mw_sym_rate[0] == 2 && mw_sym_rate[3] == 2 && mw_sym_rate[4] == 3 &&
+          mw_sym_rate[123] == 6 && mw_sym_rate[124] == 7 && mw_sym_rate[255] == 7);
+    rng_state = 77;
+    int differ = 0;
+    for (int t = 0; t < 20000; t++) {
+        mw_symmodel a, b;
+        mw_symmodel_init(&a);
+        for (int k = (int)(rng() % 300); k > 0; k--)
+            mw_symmodel_learn_portable(&a, (unsigned)(rng() % MW_SYM_N));
+        b = a;
+        unsigned sym = (unsigned)(rng() % MW_SYM_N);
+        mw_symmodel_learn(&a, sym);
+        mw_symmodel_learn_portable(&b, sym);
+        differ += memcmp(a.cum, b.cum, sizeof(a.cum)) != 0 || a.count != b.count;
+        uint32_t v = (uint32_t)(rng() % 40000);
+        differ += mw_symmodel_rank(&a, v) != mw_symmodel_rank_portable(&a, v);
+        differ += mw_symmodel_rank(&a, a.cum[sym]) != mw_symmodel_rank_portable(&a, a.cum[sym]);
+    }
+    CHECKF(differ == 0, "%d differences between the vector and portable forms", differ);
+}
+
 static void test_rc_golden(void)
 {
     /* Frozen: a change here is a bitstream format change. */
@@ -1171,6 +1285,8 @@ int main(void)
     test_rc_mixed();
     test_rc_uint_range();
     test_rc_golden();
+    test_symbols_roundtrip();
+    test_symmodel_arithmetic();
     test_rc_truncation();
     test_rc_garbage();
     test_rc_model();

@@ -2,8 +2,8 @@
  * Frozen golden streams: a small deterministic animation encoded with fixed
  * settings must give exactly the bytes stored in tests/golden/, and the stored
  * streams must decode to exactly the stored frames. Either failing means the
- * bitstream or the decoder changed. tests/golden/v1 and v2 keep the streams
- * of format versions 1 and 2, which the decoder must still read. When that is intended (a new format
+ * bitstream or the decoder changed. tests/golden/v1, v2 and v3 keep the
+ * streams of format versions 1 to 3, which the decoder must still read. When that is intended (a new format
  * version), regenerate them deliberately with
  *     MESHWAVE_UPDATE_GOLDEN=1 meson test -C build golden
  * and commit the new files with the change that explains them.
@@ -201,6 +201,7 @@ int main(void)
     for (size_t i = 0; i < sizeof(old) / sizeof(old[0]); i++) {
         old_version_case("v1/", old[i], 1, &a);
         old_version_case("v2/", old[i], 2, &a);
+        old_version_case("v3/", old[i], 3, &a);
     }
     mw_anim_free(&a);
     return check_done();

@@ -71,7 +71,7 @@ variant fps 1e-3 --fps 30000/1001
 variant levels 1e-3 --levels 5
 run 0 "$MW" info "$T/levels.mwv" --json
 cp "$T/out" "$T/levels-info.json"
-check "$T/levels-info.json" "j['levels'] == 5 and j['format_version'] == 3" "--levels 5"
+check "$T/levels-info.json" "j['levels'] == 5 and j['format_version'] == 4" "--levels 5"
 run 2 "$MW" encode "$T/cloth.pc2" -o "$T/bad.mwv" --levels 0
 run 2 "$MW" encode "$T/cloth.pc2" -o "$T/bad.mwv" --levels 17
 # Steps along time are the default: one step is bigger on the cloth, whose

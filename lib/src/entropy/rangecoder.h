@@ -211,11 +211,34 @@ extern const uint8_t mw_sym_rate[256];
  * 32768 lies in [1, 65535]): the same on every machine, and a loop that
  * compilers turn into a few vector instructions. A fresh model learns at
  * about 1 / (count + 4), then settles at 2^-7. */
-static inline void mw_symmodel_learn(mw_symmodel *m, unsigned sym)
+static inline void mw_symmodel_learn_portable(mw_symmodel *m, unsigned sym)
 {
     unsigned c = m->count, rate = mw_sym_rate[c];
     uint16_t bias = (uint16_t)(32768u >> rate);
+    for (unsigned i = 0; i < MW_SYM_N; i++) {
+        uint16_t t = (uint16_t)(i > sym ? 32768u - MW_SYM_N + i : i);
+        uint16_t x = (uint16_t)(t + 32768u - m->cum[i]);
+        m->cum[i] = (uint16_t)(m->cum[i] + (x >> rate) - bias);
+    }
+    m->count = (uint8_t)(c + (c < 255));
+}
+
+/* The number of cum[i] <= v. */
+static inline unsigned mw_symmodel_rank_portable(const mw_symmodel *m, uint32_t v)
+{
+    unsigned n = 0;
+    for (unsigned i = 0; i < MW_SYM_N; i++)
+        n += m->cum[i] <= v;
+    return n;
+}
+
+/* The same two, in SSE2 where the compiler has it (every x86-64); test_entropy
+ * checks them against the portable ones. */
+static inline void mw_symmodel_learn(mw_symmodel *m, unsigned sym)
+{
 #if defined(__SSE2__) && defined(__GNUC__)
+    unsigned c = m->count, rate = mw_sym_rate[c];
+    uint16_t bias = (uint16_t)(32768u >> rate);
     /* The same sums in eight 16-bit lanes, two vectors a model (C's
      * promotion to int keeps compilers from finding this alone). */
     const __m128i iota0 = _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7);
@@ -233,17 +256,12 @@ static inline void mw_symmodel_learn(mw_symmodel *m, unsigned sym)
     c1 = _mm_sub_epi16(_mm_add_epi16(c1, _mm_srl_epi16(x1, sh)), vb);
     _mm_storeu_si128(p, c0);
     _mm_storeu_si128(p + 1, c1);
-#else
-    for (unsigned i = 0; i < MW_SYM_N; i++) {
-        uint16_t t = (uint16_t)(i > sym ? 32768u - MW_SYM_N + i : i);
-        uint16_t x = (uint16_t)(t + 32768u - m->cum[i]);
-        m->cum[i] = (uint16_t)(m->cum[i] + (x >> rate) - bias);
-    }
-#endif
     m->count = (uint8_t)(c + (c < 255));
+#else
+    mw_symmodel_learn_portable(m, sym);
+#endif
 }
 
-/* The number of cum[i] <= v. */
 static inline unsigned mw_symmodel_rank(const mw_symmodel *m, uint32_t v)
 {
 #if defined(__SSE2__) && defined(__GNUC__)
@@ -258,10 +276,7 @@ static inline unsigned mw_symmodel_rank(const mw_symmodel *m, uint32_t v)
     unsigned above = (unsigned)_mm_movemask_epi8(_mm_packs_epi16(g0, g1));
     return (unsigned)__builtin_ctz(above | 1u << MW_SYM_N);
 #else
-    unsigned n = 0;
-    for (unsigned i = 0; i < MW_SYM_N; i++)
-        n += m->cum[i] <= v;
-    return n;
+    return mw_symmodel_rank_portable(m, v);
 #endif
 }
 
