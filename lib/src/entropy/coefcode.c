@@ -632,10 +632,16 @@ static inline void nbr_activity(const stencils *st, const uint16_t *act, uint32_
 #endif
 static inline int context_of(uint32_t est)
 {
+#if defined(__GNUC__)
+    /* the bit length by a bit scan: 32 - clz, less one for est = 0 */
+    unsigned len = 32u - (unsigned)__builtin_clz(est | 1) - (est == 0);
+    return len < MAG_CTX - 1 ? (int)len : MAG_CTX - 1;
+#else
     /* Bit lengths of 0..31; est >= 2^10 has 11 or more bits. */
     static const uint8_t len32[32] = {0, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4,
                                       5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5};
     return est >= 1024 ? MAG_CTX - 1 : est >= 32 ? 5 + len32[est >> 5] : len32[est];
+#endif
 }
 
 static inline int context(uint32_t nbr, const uint16_t *act, const uint16_t *pact, size_t i, int axis)
@@ -883,9 +889,10 @@ static ALWAYS_INLINE int read_residuals4(mw_rc_dec *rc, coef_models *m, const st
             int ctx = context_of(na[a] + prev_axis + (has_prev ? pact[i] : 0u));
             int sctx = sign_fixed >= 0 ? sign_fixed : tp < 0 ? 0 : tp == 0 ? 1 : 2;
             unsigned sym = mw_rc_decode_symbol(rc, &m->sym[ctx][sctx]);
-            /* symbol 1 + 2u + neg: |e| = u + 1 when no bits are raw */
+            /* symbol 1 + 2u + neg: |e| = u + 1 when no bits are raw;
+             * neg is -1 for the even symbols 2 .. 14 (bits of 0x5554) */
             uint64_t mag = (sym + 1) >> 1;
-            int64_t neg = -(int64_t)(~sym & (sym != 0) & 1); /* 0 or -1 */
+            int64_t neg = -(int64_t)((0x5554u >> sym) & 1);
             if (MW_RC_UNLIKELY(sym == SYM_ESCAPE || (sym && ctx > RAW_FROM_CTX))) {
                 unsigned k = residual_raw_bits(ctx);
                 uint64_t u = (sym - 1) >> 1;
@@ -899,7 +906,9 @@ static ALWAYS_INLINE int read_residuals4(mw_rc_dec *rc, coef_models *m, const st
              * value no encoder wrote stays out of range in the second
              * pass. (mag ^ neg) - neg negates when neg is -1. */
             int64_t te = tp + (((int64_t)mag ^ neg) - neg);
-            res[i] = (int32_t)(te > INT32_MAX ? INT32_MAX : te < -INT32_MAX ? -INT32_MAX : te);
+            if (MW_RC_UNLIKELY((uint64_t)(te + INT32_MAX) > 2 * (uint64_t)INT32_MAX))
+                te = te > 0 ? INT32_MAX : -INT32_MAX;
+            res[i] = (int32_t)te;
             uint32_t am = mag < ACT_MAX ? (uint32_t)mag : ACT_MAX;
             act[i] = (uint16_t)am;
             prev_axis = am;

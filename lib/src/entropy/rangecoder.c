@@ -96,7 +96,7 @@ const uint8_t mw_sym_rate[256] = {
 
 void mw_symmodel_init(mw_symmodel *m)
 {
-    for (unsigned i = 0; i < MW_SYM_N; i++)
+    for (unsigned i = 0; i <= MW_SYM_N; i++)
         m->cum[i] = (uint16_t)(i << (MW_SYM_BITS - 4));
     m->count = 0;
 }

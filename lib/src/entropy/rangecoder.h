@@ -43,13 +43,14 @@ void mw_uintmodel_init(mw_uintmodel *m);
 
 /* An adaptive model of a 16-symbol alphabet (format version 4), which codes
  * a small value in one step where the binary models take several: cum[i]
- * is 32768 times the probability of a symbol below i (cum[0] = 0, an
- * implicit cum[16] = 32768), and every symbol keeps a share of at least 1.
- * count: symbols seen (saturating), which sets the adaptation rate. */
+ * is 32768 times the probability of a symbol below i (cum[0] = 0 and
+ * cum[16] = 32768 always), and every symbol keeps a share of at least 1.
+ * count: symbols seen (saturating), which sets the adaptation rate. Aligned
+ * for the vector loads of the first 16. */
 #define MW_SYM_N 16
 #define MW_SYM_BITS 15
 typedef struct mw_symmodel {
-    uint16_t cum[MW_SYM_N];
+    _Alignas(16) uint16_t cum[MW_SYM_N + 1];
     uint8_t count;
 } mw_symmodel;
 
@@ -190,8 +191,7 @@ static inline uint32_t mw_bitmodel_cost(const mw_bitmodel *m, int bit)
 /* Symbol sym's share of 32768, at least 1. */
 static inline uint32_t mw_symmodel_freq(const mw_symmodel *m, unsigned sym)
 {
-    uint32_t next = sym + 1 < MW_SYM_N ? m->cum[sym + 1] : 1u << MW_SYM_BITS;
-    return next - m->cum[sym];
+    return (uint32_t)m->cum[sym + 1] - m->cum[sym];
 }
 
 static inline uint32_t mw_symmodel_cost(const mw_symmodel *m, unsigned sym)
@@ -247,15 +247,15 @@ static inline void mw_symmodel_learn(mw_symmodel *m, unsigned sym)
     __m128i s16 = _mm_set1_epi16((short)sym), sh = _mm_cvtsi32_si128((int)rate);
     __m128i vb = _mm_set1_epi16((short)bias);
     __m128i *p = (__m128i *)m->cum;
-    __m128i c0 = _mm_loadu_si128(p), c1 = _mm_loadu_si128(p + 1);
+    __m128i c0 = _mm_load_si128(p), c1 = _mm_load_si128(p + 1);
     __m128i t0 = _mm_add_epi16(iota0, _mm_and_si128(_mm_cmpgt_epi16(iota0, s16), up));
     __m128i t1 = _mm_add_epi16(iota1, _mm_and_si128(_mm_cmpgt_epi16(iota1, s16), up));
     __m128i x0 = _mm_sub_epi16(_mm_add_epi16(t0, half), c0);
     __m128i x1 = _mm_sub_epi16(_mm_add_epi16(t1, half), c1);
     c0 = _mm_sub_epi16(_mm_add_epi16(c0, _mm_srl_epi16(x0, sh)), vb);
     c1 = _mm_sub_epi16(_mm_add_epi16(c1, _mm_srl_epi16(x1, sh)), vb);
-    _mm_storeu_si128(p, c0);
-    _mm_storeu_si128(p + 1, c1);
+    _mm_store_si128(p, c0);
+    _mm_store_si128(p + 1, c1);
     m->count = (uint8_t)(c + (c < 255));
 #else
     mw_symmodel_learn_portable(m, sym);
@@ -269,8 +269,8 @@ static inline unsigned mw_symmodel_rank(const mw_symmodel *m, uint32_t v)
      * signed 16-bit compare is exact. */
     __m128i vv = _mm_set1_epi16((short)(v < 32767 ? v : 32767));
     const __m128i *p = (const __m128i *)m->cum;
-    __m128i g0 = _mm_cmpgt_epi16(_mm_loadu_si128(p), vv);
-    __m128i g1 = _mm_cmpgt_epi16(_mm_loadu_si128(p + 1), vv);
+    __m128i g0 = _mm_cmpgt_epi16(_mm_load_si128(p), vv);
+    __m128i g1 = _mm_cmpgt_epi16(_mm_load_si128(p + 1), vv);
     /* cum rises: the lanes above v are the top ones, and the first of
      * them is the count below (a bit scan; 16 when there is none) */
     unsigned above = (unsigned)_mm_movemask_epi8(_mm_packs_epi16(g0, g1));
@@ -330,9 +330,9 @@ static inline unsigned mw_rc_decode_symbol(mw_rc_dec *d, mw_symmodel *m)
 {
     uint32_t r = d->range >> MW_SYM_BITS;
     unsigned s = mw_symmodel_rank(m, d->code / r) - 1;
-    uint32_t lo = r * m->cum[s];
+    uint32_t lo = r * m->cum[s], hi = s + 1 < MW_SYM_N ? r * m->cum[s + 1] : d->range;
     d->code -= lo;
-    d->range = s + 1 < MW_SYM_N ? r * (m->cum[s + 1] - m->cum[s]) : d->range - lo;
+    d->range = hi - lo;
     mw_symmodel_learn(m, s);
     mw_rc_dec_normalize(d);
     return s;
@@ -473,9 +473,9 @@ static inline void mw_rc_encode_bit(mw_rc_enc *e, mw_bitmodel *m, int bit)
 static inline void mw_rc_encode_symbol(mw_rc_enc *e, mw_symmodel *m, unsigned sym)
 {
     uint32_t r = e->range >> MW_SYM_BITS;
-    uint32_t lo = r * m->cum[sym];
+    uint32_t lo = r * m->cum[sym], hi = sym + 1 < MW_SYM_N ? r * m->cum[sym + 1] : e->range;
     e->low += lo;
-    e->range = sym + 1 < MW_SYM_N ? r * (m->cum[sym + 1] - m->cum[sym]) : e->range - lo;
+    e->range = hi - lo;
     mw_symmodel_learn(m, sym);
     mw_rc_enc_normalize(e);
 }
