@@ -3,9 +3,11 @@
 
 One panel per input, one curve per codec, both axes logarithmic. Lossless
 codecs (KG = 0) cannot sit on a log axis; they are drawn as a vertical line
-at their bpfv. Needs matplotlib (Debian: python3-matplotlib).
+at their bpfv. With --speed, decode speed takes the place of the error, so
+that size and speed show at once (lossless codecs are points then). Needs
+matplotlib (Debian: python3-matplotlib).
 
-    python3 tools/bench/plot_rd.py bench.json -o rd.svg [-o rd.png]
+    python3 tools/bench/plot_rd.py bench.json -o rd.svg [-o rd.png] [--speed]
 """
 import argparse
 import json
@@ -22,19 +24,20 @@ def finite(x):
     return isinstance(x, (int, float)) and math.isfinite(x)
 
 
-def curves(inp, x_key):
-    """({codec: [(bpfv, kg, setting)]}, {codec: bpfv}): lossy, lossless."""
+def curves(inp, x_key, y_key="kg"):
+    """({codec: [(bpfv, y, setting)]}, {codec: bpfv}): lossy, lossless (by
+    KG; with another y every codec is a curve)."""
     out, lossless = {}, {}
     for r in inp["results"]:
         if not r.get("ok"):
             continue
-        x, kg = r.get(x_key), r.get("kg")
-        if not finite(x) or not finite(kg):
+        x, kg, y = r.get(x_key), r.get("kg"), r.get(y_key)
+        if not finite(x) or not finite(kg) or not finite(y):
             continue
-        if r.get("lossless") or kg <= 0:
+        if y_key == "kg" and (r.get("lossless") or kg <= 0):
             lossless[r["codec"]] = x
             continue
-        out.setdefault(r["codec"], []).append((x, kg, r.get("setting", "")))
+        out.setdefault(r["codec"], []).append((x, y, r.get("setting", "")))
     # Points stay in sweep order (the order of the JSON), so that a curve
     # follows its setting even where the rate is not monotone in it.
     return out, lossless
@@ -49,6 +52,8 @@ def main(argv):
                     help="plot bpfv counting every byte (topology included)")
     ap.add_argument("--bounds", action="store_true",
                     help="draw the KG bounds of the summary table (1%%, 0.3%%, 0.1%%)")
+    ap.add_argument("--speed", action="store_true",
+                    help="plot decode speed (M vertex-frames/s) instead of the error")
     args = ap.parse_args(argv)
 
     try:
@@ -84,7 +89,7 @@ def main(argv):
     fig, axes = plt.subplots(rows, cols, figsize=(6.4 * cols, 4.8 * rows), squeeze=False)
     for i, inp in enumerate(inputs):
         ax = axes[i // cols][i % cols]
-        lossy, lossless = curves(inp, x_key)
+        lossy, lossless = curves(inp, x_key, "dec_mvfps" if args.speed else "kg")
         for codec in codec_names:
             pts = lossy.get(codec)
             if pts:
@@ -93,7 +98,7 @@ def main(argv):
         for codec, x in lossless.items():
             ax.axvline(x, linestyle=":", color=colour[codec],
                        label="%s (lossless, %.1f)" % (codec, x))
-        if args.bounds:
+        if args.bounds and not args.speed:
             for b in data.get("kg_bounds", [1, 0.3, 0.1]):
                 ax.axhline(b, linestyle="--", linewidth=0.6, color="0.6")
         ax.set_xscale("log")
@@ -103,14 +108,16 @@ def main(argv):
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("bits per vertex per frame (%s)" %
                       ("all bytes" if args.all_bytes else "positions only"))
-        ax.set_ylabel("KG error (%)")
+        ax.set_ylabel("decode M vertex-frames/s, one thread" if args.speed else "KG error (%)")
         ax.set_title("%s: %d vertices, %d frames" % (inp["name"], inp["vertices"],
                                                      inp["frames"]))
         ax.grid(True, which="both", linewidth=0.3, alpha=0.5)
         ax.legend(fontsize=7, loc="best")
     for j in range(n, rows * cols):
         axes[j // cols][j % cols].set_visible(False)
-    fig.suptitle("meshwave-bench rate-distortion (%s)" % data.get("machine", ""), fontsize=9)
+    fig.suptitle("meshwave-bench %s (%s)" % ("decode speed against size" if args.speed
+                                             else "rate-distortion", data.get("machine", "")),
+                 fontsize=9)
     fig.tight_layout()
     for out in args.output:
         fig.savefig(out)

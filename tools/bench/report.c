@@ -66,6 +66,73 @@ static void md_num(FILE *f, const char *fmt, double v)
         fprintf(f, "n/a");
 }
 
+/* The smallest configuration of codec on in whose KG error meets bound,
+ * or NULL. */
+static const bench_row *smallest_within(const bench_report *rep, const bench_input *in,
+                                        const char *codec, double bound)
+{
+    const bench_row *best = NULL;
+    for (size_t i = 0; i < rep->num_rows; i++) {
+        const bench_row *r = &rep->rows[i];
+        if (r->input != in || strcmp(r->config.codec->name, codec) || !r->result.ok ||
+            !(r->result.kg <= bound))
+            continue;
+        if (!best || r->result.bpfv < best->result.bpfv)
+            best = r;
+    }
+    return best;
+}
+
+/* Speed of every codec side by side, at the configuration the bounds
+ * table names for the tightest bound (or, for a codec that never meets
+ * it, its most accurate one), with each decoder's speed as a multiple of
+ * meshwave's on the same input. */
+static void write_speed_table(FILE *f, const bench_report *rep, const char *const *names,
+                              size_t nn)
+{
+    double bound = kg_bounds[NUM_BOUNDS - 1];
+    fprintf(f, "## Speed against every codec\n\n");
+    fprintf(f, "Each codec at its smallest configuration with KG ≤ %g%% (else its most "
+               "accurate one, marked *); M vertex-frames/s, CPU time of one thread.\n\n",
+            bound);
+    fprintf(f, "| input | codec | setting | bpfv | KG %% | enc MVF/s | dec MVF/s | dec / meshwave's |\n");
+    fprintf(f, "|---|---|---|--:|--:|--:|--:|--:|\n");
+    for (size_t ii = 0; ii < rep->num_inputs; ii++) {
+        const bench_input *in = rep->inputs[ii];
+        const bench_row *pick[32] = {0};
+        int fallback[32] = {0};
+        double ref = NAN;
+        for (size_t c = 0; c < nn && c < 32; c++) {
+            pick[c] = smallest_within(rep, in, names[c], bound);
+            for (size_t i = 0; !pick[c] && i < rep->num_rows; i++) {
+                const bench_row *r = &rep->rows[i];
+                if (r->input == in && !strcmp(r->config.codec->name, names[c]) && r->result.ok)
+                    fallback[c] = 1;
+            }
+            for (size_t i = 0; fallback[c] && i < rep->num_rows; i++) {
+                const bench_row *r = &rep->rows[i];
+                if (r->input == in && !strcmp(r->config.codec->name, names[c]) && r->result.ok &&
+                    (!pick[c] || r->result.kg < pick[c]->result.kg))
+                    pick[c] = r;
+            }
+            if (pick[c] && !strcmp(names[c], "meshwave"))
+                ref = pick[c]->result.dec_mvfps;
+        }
+        for (size_t c = 0; c < nn && c < 32; c++) {
+            const bench_row *r = pick[c];
+            if (!r)
+                continue;
+            fprintf(f, "| %s | %s | %s%s | %.3f |", in->name, names[c], r->config.setting,
+                    fallback[c] ? " *" : "", r->result.bpfv);
+            md_num(f, " %.4g |", r->result.kg);
+            md_num(f, " %.3g |", r->result.enc_mvfps);
+            md_num(f, " %.3g |", r->result.dec_mvfps);
+            md_num(f, " %.2f |\n", r->result.dec_mvfps / ref);
+        }
+    }
+    fprintf(f, "\n");
+}
+
 void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options *o,
                           const char *command)
 {
@@ -104,15 +171,7 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
                 continue;
             fprintf(f, "| %s | %s |", in->name, names[c]);
             for (size_t b = 0; b < NUM_BOUNDS; b++) {
-                const bench_row *best = NULL;
-                for (size_t i = 0; i < rep->num_rows; i++) {
-                    const bench_row *r = &rep->rows[i];
-                    if (r->input != in || strcmp(r->config.codec->name, names[c]) ||
-                        !r->result.ok || !(r->result.kg <= kg_bounds[b]))
-                        continue;
-                    if (!best || r->result.bpfv < best->result.bpfv)
-                        best = r;
-                }
+                const bench_row *best = smallest_within(rep, in, names[c], kg_bounds[b]);
                 if (best)
                     fprintf(f, " %.3f (%s) |", best->result.bpfv, best->config.setting);
                 else
@@ -122,6 +181,7 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
         }
     }
     fprintf(f, "\n");
+    write_speed_table(f, rep, names, nn);
 
     for (size_t ii = 0; ii < rep->num_inputs; ii++) {
         const bench_input *in = rep->inputs[ii];
