@@ -372,6 +372,15 @@ static void test_rc_uint_range(void)
 
 /* ---- the 16-symbol model (format version 4) ---- */
 
+/* A fresh model with every symbol at 1/16. */
+static void symmodel_flat(mw_symmodel *m)
+{
+    uint16_t cum[MW_SYM_N];
+    for (unsigned i = 0; i < MW_SYM_N; i++)
+        cum[i] = (uint16_t)(2048 * i);
+    mw_symmodel_init_as(m, cum, 0);
+}
+
 static int shares_valid(const mw_symmodel *m)
 {
     if (m->cum[0] != 0)
@@ -405,8 +414,8 @@ static void test_symbols_roundtrip(void)
         }
         mw_symmodel ms[2];
         mw_bitmodel mb;
-        mw_symmodel_init(&ms[0]);
-        mw_symmodel_init(&ms[1]);
+        symmodel_flat(&ms[0]);
+        symmodel_flat(&ms[1]);
         mw_bitmodel_init(&mb);
         mw_rc_enc e;
         mw_rc_enc_init(&e);
@@ -421,8 +430,8 @@ static void test_symbols_roundtrip(void)
         }
         CHECK(mw_rc_enc_finish(&e) == 0);
         CHECKF(valid, "pattern %d: a symbol's share left [1, 32768]", pattern);
-        mw_symmodel_init(&ms[0]);
-        mw_symmodel_init(&ms[1]);
+        symmodel_flat(&ms[0]);
+        symmodel_flat(&ms[1]);
         mw_bitmodel_init(&mb);
         uint8_t *buf = exact_copy(e.buf, e.size);
         mw_rc_dec d;
@@ -453,7 +462,7 @@ static void test_symbols_roundtrip(void)
 static void test_symmodel_arithmetic(void)
 {
     mw_symmodel m;
-    mw_symmodel_init(&m);
+    symmodel_flat(&m);
     CHECK(m.cum[1] == 2048 && m.cum[15] == 30720 && mw_symmodel_freq(&m, 15) == 2048);
     CHECK(abs((int)mw_symmodel_cost(&m, 0) - 4 * 256) <= 2); /* 4 bits, in 1/256 */
     /* symbol 0 at count 0 (rate 2): cum[1] = 2048 + floor((32753 - 2048) / 4) */
@@ -469,7 +478,7 @@ static void test_symmodel_arithmetic(void)
     int differ = 0;
     for (int t = 0; t < 20000; t++) {
         mw_symmodel a, b;
-        mw_symmodel_init(&a);
+        symmodel_flat(&a);
         for (int k = (int)(rng() % 300); k > 0; k--)
             mw_symmodel_learn_portable(&a, (unsigned)(rng() % MW_SYM_N));
         b = a;

@@ -492,13 +492,39 @@ typedef struct coef_models {
     mw_uintmodel escape;
 } coef_models;
 
+/* Version 4's symbol models start from what a context's residuals look
+ * like rather than from a flat guess, as if they had seen SYM_PRIOR_COUNT
+ * symbols: a packet of a few hundred values (RTP's, a small mesh's) then
+ * does not pay for learning 15 probabilities in each of 48 models. The
+ * rows, cumulative frequencies by magnitude context (the sign contexts
+ * start alike), are those of the residuals of cow, horse-gallop, crane and
+ * elephant-gallop (../shared/data) at --rmse 1e-3, 1e-4 and 1e-5, the two
+ * signs averaged. Measured on the draped cloth, which they do not include,
+ * starting from them saves 0.7% to 2% of its coefficient bytes; on the
+ * meshes, 0.05% to 0.25%. doc/format.md lists the same table. */
+#define SYM_PRIOR_COUNT 28
+static const uint16_t sym_prior[MAG_CTX][MW_SYM_N] = {
+    {0, 27528, 30023, 32517, 32621, 32725, 32737, 32750, 32754, 32758, 32760, 32761, 32762, 32763, 32764, 32765},
+    {0, 19068, 25058, 31048, 31720, 32392, 32509, 32626, 32662, 32698, 32712, 32727, 32734, 32741, 32746, 32750},
+    {0, 13181, 20263, 27346, 29146, 30946, 31451, 31957, 32149, 32342, 32428, 32514, 32559, 32603, 32629, 32654},
+    {0, 6849, 12407, 17964, 21259, 24553, 26312, 28071, 29003, 29934, 30440, 30946, 31240, 31534, 31716, 31897},
+    {0, 3278, 6389, 9500, 12192, 14885, 17079, 19274, 20973, 22673, 23945, 25218, 26150, 27082, 27751, 28420},
+    {0, 1611, 4726, 7841, 10656, 13471, 15811, 18151, 20018, 21885, 23307, 24729, 25771, 26813, 27558, 28303},
+    {0, 813, 3975, 7137, 10036, 12934, 15398, 17862, 19856, 21851, 23370, 24889, 25976, 27064, 27835, 28605},
+    {0, 435, 3714, 6993, 10035, 13076, 15695, 18314, 20411, 22508, 24070, 25633, 26713, 27793, 28528, 29263},
+    {0, 234, 3712, 7189, 10419, 13649, 16359, 19068, 21196, 23325, 24846, 26366, 27400, 28434, 29110, 29786},
+    {0, 146, 3881, 7616, 10939, 14262, 17009, 19757, 21919, 24082, 25551, 27020, 27943, 28866, 29460, 30055},
+    {0, 150, 4149, 8149, 11488, 14827, 17529, 20231, 22212, 24193, 25539, 26886, 27815, 28744, 29348, 29951},
+    {0, 205, 5169, 10134, 13266, 16398, 18847, 21295, 23069, 24844, 26048, 27253, 28079, 28906, 29480, 30055},
+};
+
 static void models_init(coef_models *m, int version)
 {
     mw_bitmodel_init(&m->node_nonzero);
     if (version >= 4) {
         for (int i = 0; i < MAG_CTX; i++)
             for (int j = 0; j < 4; j++)
-                mw_symmodel_init(&m->sym[i][j]);
+                mw_symmodel_init_as(&m->sym[i][j], sym_prior[i], SYM_PRIOR_COUNT);
         mw_uintmodel_init(&m->escape);
         return;
     }

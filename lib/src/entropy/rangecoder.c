@@ -82,9 +82,9 @@ const uint8_t mw_rc_cost_table[128] = {
 /* The 16-symbol model's rate by count n: 2^-2 for n < 4, then one step
  * slower at 4, 12, 28, 60 and 124 (about 1 / (n + 4) while it learns), to
  * 2^-7. Measured against the binary decisions of format version 3 on the
- * meshes of ../shared/data and the cloth at three errors, settling at 2^-8
- * instead cost up to 1.3% more on the cloth and saved up to 0.5% on the
- * meshes. */
+ * meshes of ../shared/data and the cloth at three errors (from flat starts),
+ * settling at 2^-8 instead cost up to 1.3% more on the cloth and saved up
+ * to 0.5% on the meshes. */
 #define S4(x) x, x, x, x
 #define S8(x) S4(x), S4(x)
 #define S16(x) S8(x), S8(x)
@@ -94,11 +94,11 @@ const uint8_t mw_sym_rate[256] = {
     S4(2), S8(3), S16(4), S32(5), S64(6), S64(7), S32(7), S16(7), S8(7), S8(7), S4(7),
 };
 
-void mw_symmodel_init(mw_symmodel *m)
+void mw_symmodel_init_as(mw_symmodel *m, const uint16_t cum[MW_SYM_N], uint8_t count)
 {
-    for (unsigned i = 0; i <= MW_SYM_N; i++)
-        m->cum[i] = (uint16_t)(i << (MW_SYM_BITS - 4));
-    m->count = 0;
+    memcpy(m->cum, cum, MW_SYM_N * sizeof(*cum));
+    m->cum[MW_SYM_N] = 1u << MW_SYM_BITS;
+    m->count = count;
 }
 
 void mw_bitmodel_init(mw_bitmodel *m)

@@ -54,7 +54,9 @@ typedef struct mw_symmodel {
     uint8_t count;
 } mw_symmodel;
 
-void mw_symmodel_init(mw_symmodel *m); /* every symbol 1/16 */
+/* From cum[0..15] (0 first, rising, below 32768) as if count symbols had
+ * been seen. */
+void mw_symmodel_init_as(mw_symmodel *m, const uint16_t cum[MW_SYM_N], uint8_t count);
 
 typedef struct mw_rc_enc {
     uint8_t *buf;      /* grows as needed; owned */
