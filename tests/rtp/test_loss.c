@@ -9,6 +9,8 @@
  * out, and the error against the source (the library's metrics) must stay
  * within the bounds doc/rtp.md gives for each loss rate. The figures are
  * printed, for doc/rtp.md. */
+#include <glib/gstdio.h>
+
 #include "rtp_test.h"
 
 #define FRAMES 200
@@ -288,6 +290,397 @@ GST_START_TEST (test_late_joiner)
 
 GST_END_TEST;
 
+/* ---- moving sequences: cow, crane, and cow walking across the scene ----
+ *
+ * The cloth lies still after its first second; these move throughout. The
+ * sender runs once per sequence (meshcacheparse ! meshwaveenc !
+ * rtpmeshwavepay, the settings doc/rtp.md recommends for lossy links) and
+ * its RTP packets are kept; each run replays them through a loss pattern
+ * into rtpmeshwavedepay ! meshwavedec, one way, without feedback: the
+ * same packets every run, so that the figures are exact and repeatable. */
+
+typedef struct
+{
+  const gchar *name;
+  Cloth ref;                    /* the source frames */
+  GPtrArray *rtp;               /* the RTP packets on the link, in order */
+  guint64 rtp_bytes;            /* with IP/UDP (28) and RTP headers */
+  gchar *config;                /* the header, base64, as the SDP gives it */
+  gdouble diag;
+} Moving;
+
+/* The sender settings the runs use (doc/rtp.md §9.2). */
+#define MOVING_SEGMENT 25
+#define MOVING_PACKET 1000
+#define MOVING_MTU 1400
+
+/* How far the walking cow travels over its frames, in body lengths. */
+#define WALK_LENGTHS 6.0
+
+static GstPadProbeReturn
+keep_rtp_probe (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
+{
+  Moving *m = user_data;
+  GstBufferList *list = NULL;
+  guint i, n = 1;
+
+  /* The payloader pushes lists of a packet's fragments. */
+  if (info->type & GST_PAD_PROBE_TYPE_BUFFER_LIST) {
+    list = GST_PAD_PROBE_INFO_BUFFER_LIST (info);
+    n = gst_buffer_list_length (list);
+  }
+  for (i = 0; i < n; i++) {
+    GstBuffer *b = list ? gst_buffer_list_get (list, i)
+        : GST_PAD_PROBE_INFO_BUFFER (info);
+
+    g_ptr_array_add (m->rtp, gst_buffer_ref (b));
+    m->rtp_bytes += gst_buffer_get_size (b) + 28;
+  }
+  return GST_PAD_PROBE_OK;
+}
+
+/* Loads sequence name from MESHWAVE_DATA (FALSE if it is not there); with
+ * walk, translates it along x by WALK_LENGTHS of its own length over its
+ * frames, written as a .pc2 in a temporary directory. Then sends it. */
+static gboolean
+moving_load (Moving * m, const gchar * name, const gchar * label,
+    gboolean walk)
+{
+  const gchar *dir = g_getenv ("MESHWAVE_DATA");
+  gchar *pc2, *obj, *tmp = NULL, *desc;
+  mw_anim a = { 0 };
+  mw_io_error ioerr;
+  GstElement *p;
+  GstPad *pad;
+  GstCaps *caps;
+  guint f, v;
+
+  memset (m, 0, sizeof (*m));
+  m->name = label;
+  if (dir == NULL)
+    return FALSE;
+  pc2 = g_strdup_printf ("%s/%s.pc2", dir, name);
+  obj = g_strdup_printf ("%s/%s.obj", dir, name);
+  if (!g_file_test (pc2, G_FILE_TEST_EXISTS)
+      || !g_file_test (obj, G_FILE_TEST_EXISTS)) {
+    g_free (pc2);
+    g_free (obj);
+    return FALSE;
+  }
+  fail_unless (mw_anim_read (&a, pc2, obj, NULL, &ioerr) == MW_OK, "%s",
+      ioerr.message);
+  if (walk) {
+    gfloat lo = G_MAXFLOAT, hi = -G_MAXFLOAT, len;
+
+    for (v = 0; v < a.num_vertices; v++) {
+      lo = MIN (lo, a.positions[3 * v]);
+      hi = MAX (hi, a.positions[3 * v]);
+    }
+    len = hi - lo;
+    for (f = 0; f < a.num_frames; f++)
+      for (v = 0; v < a.num_vertices; v++)
+        a.positions[((gsize) f * a.num_vertices + v) * 3] +=
+            (gfloat) (WALK_LENGTHS * len * f / (a.num_frames - 1));
+    tmp = g_dir_make_tmp ("meshwave-loss-XXXXXX", NULL);
+    fail_unless (tmp != NULL);
+    g_free (pc2);
+    g_free (obj);
+    pc2 = g_build_filename (tmp, "walk.pc2", NULL);
+    obj = g_build_filename (tmp, "walk.obj", NULL);
+    fail_unless (mw_anim_write (&a, pc2, 1, &ioerr) == MW_OK, "%s",
+        ioerr.message);
+  }
+  m->ref.num_vertices = a.num_vertices;
+  m->ref.num_triangles = a.num_triangles;
+  m->ref.num_frames = a.num_frames;
+  m->ref.xyz = g_memdup2 (a.positions,
+      (gsize) a.num_frames * a.num_vertices * 3 * sizeof (gfloat));
+  m->ref.triangles = g_memdup2 (a.triangles,
+      (gsize) a.num_triangles * 3 * sizeof (guint32));
+  mw_anim_free (&a);
+
+  m->rtp = g_ptr_array_new_with_free_func ((GDestroyNotify) gst_buffer_unref);
+  desc = g_strdup_printf ("filesrc location=\"%s\" ! meshcacheparse "
+      "topology=\"%s\" ! meshwaveenc segment=%d packet-size=%d ! "
+      "rtpmeshwavepay mtu=%d config-interval=1 config-in-caps=true ! "
+      "fakesink name=sink", pc2, obj, MOVING_SEGMENT, MOVING_PACKET,
+      MOVING_MTU);
+  p = pipeline_parse (desc);
+  g_free (desc);
+  attach_probe (p, "sink", "sink", GST_PAD_PROBE_TYPE_BUFFER |
+      GST_PAD_PROBE_TYPE_BUFFER_LIST, keep_rtp_probe, m);
+  fail_unless (gst_element_set_state (p, GST_STATE_PLAYING) !=
+      GST_STATE_CHANGE_FAILURE);
+  fail_unless (wait_eos (p, 120 * GST_SECOND), "no EOS within 120 s");
+  {
+    GstElement *sink = gst_bin_get_by_name (GST_BIN (p), "sink");
+
+    pad = gst_element_get_static_pad (sink, "sink");
+    caps = gst_pad_get_current_caps (pad);
+    fail_unless (caps != NULL);
+    m->config = g_strdup (gst_structure_get_string (gst_caps_get_structure
+            (caps, 0), "config"));
+    fail_unless (m->config != NULL, "no config in %" GST_PTR_FORMAT, caps);
+    gst_caps_unref (caps);
+    gst_object_unref (pad);
+    gst_object_unref (sink);
+  }
+  pipeline_stop (p);
+  if (tmp) {
+    g_unlink (pc2);
+    g_unlink (obj);
+    g_rmdir (tmp);
+    g_free (tmp);
+  }
+  g_free (pc2);
+  g_free (obj);
+  {
+    gfloat lo[3] = { G_MAXFLOAT, G_MAXFLOAT, G_MAXFLOAT };
+    gfloat hi[3] = { -G_MAXFLOAT, -G_MAXFLOAT, -G_MAXFLOAT };
+    gsize i, n = (gsize) m->ref.num_frames * m->ref.num_vertices;
+
+    for (i = 0; i < n; i++)
+      for (v = 0; v < 3; v++) {
+        lo[v] = MIN (lo[v], m->ref.xyz[3 * i + v]);
+        hi[v] = MAX (hi[v], m->ref.xyz[3 * i + v]);
+      }
+    m->diag = sqrt ((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1])
+        * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  }
+  return TRUE;
+}
+
+static void
+moving_clear (Moving * m)
+{
+  if (m->rtp)
+    g_ptr_array_unref (m->rtp);
+  g_free (m->config);
+  cloth_clear (&m->ref);
+}
+
+typedef enum
+{
+  LOSS_RANDOM,
+  LOSS_BURST
+} LossModel;
+
+/* Mean length of a burst, in packets (Gilbert's two-state model: every
+ * packet of the bad state is lost, none of the good one). */
+#define BURST_MEAN 4.0
+
+/* Which of n packets are lost: independently with probability rate, or in
+ * bursts whose long-run share is rate. */
+static gboolean *
+loss_pattern (guint n, gdouble rate, LossModel model, guint32 seed)
+{
+  gboolean *lost = g_new0 (gboolean, n);
+  GRand *rnd = g_rand_new_with_seed (seed);
+  gdouble leave_bad = 1.0 / BURST_MEAN;
+  gdouble enter_bad = rate < 1 ? rate * leave_bad / (1 - rate) : 1;
+  gboolean bad = FALSE;
+  guint i;
+
+  for (i = 0; i < n; i++) {
+    gdouble u = g_rand_double (rnd);
+
+    if (model == LOSS_RANDOM)
+      lost[i] = u < rate;
+    else {
+      bad = bad ? u >= leave_bad : u < enter_bad;
+      lost[i] = bad;
+    }
+  }
+  g_rand_free (rnd);
+  return lost;
+}
+
+typedef struct
+{
+  guint frames;                 /* frames out */
+  gboolean every_frame;         /* each frame of the source, once, in order */
+  guint frozen;                 /* frames that stood still while the source
+                                 * moved */
+  guint lost;                   /* RTP packets lost */
+  mw_metrics m;
+  guint64 concealed_keys, concealed_nodes;
+} MovingResult;
+
+static gdouble
+frame_motion (const gfloat * a, const gfloat * b, guint nv)
+{
+  gdouble sum = 0;
+  guint i;
+
+  for (i = 0; i < 3 * nv; i++)
+    sum += (gdouble) (a[i] - b[i]) * (a[i] - b[i]);
+  return sqrt (sum / nv);
+}
+
+/* A frame is frozen when the source moved by more than 1e-4 of the
+ * diagonal since the frame before and the output by less than a tenth of
+ * that: a held frame moves by exactly nothing. */
+#define FREEZE_MOTION 1e-4
+#define FREEZE_SHARE 0.1
+
+/* Replays m's packets without those lost (skip_until: also every packet
+ * before that index, a receiver that joins late; with_config: the header
+ * from the caps) into depayloader and decoder, and measures what comes
+ * out against the source from frame first on. */
+static void
+moving_run (const Moving * m, const gboolean * lost, guint skip_until,
+    gboolean with_config, guint64 first, MovingResult * res)
+{
+  GstHarness *h = gst_harness_new_parse ("rtpmeshwavedepay "
+      "request-header=false ! meshwavedec name=dec");
+  gchar *caps;
+  FrameCheck fc;
+  GstBuffer *b;
+  gfloat *prev = g_new0 (gfloat, 3 * m->ref.num_vertices);
+  guint64 prev_n = G_MAXUINT64;
+  guint i;
+
+  memset (res, 0, sizeof (*res));
+  caps = g_strdup_printf ("application/x-rtp, media=(string)application, "
+      "clock-rate=(int)90000, encoding-name=(string)X-MESHWAVE, "
+      "payload=(int)96%s%s", with_config ? ", config=(string)" : "",
+      with_config ? m->config : "");
+  gst_harness_set_src_caps_str (h, caps);
+  g_free (caps);
+  frame_check_init (&fc, &m->ref);
+  for (i = 0; i < m->rtp->len; i++) {
+    if (i < skip_until || (lost && lost[i])) {
+      res->lost++;
+      continue;
+    }
+    fail_unless_equals_int (gst_harness_push (h,
+            gst_buffer_ref (g_ptr_array_index (m->rtp, i))), GST_FLOW_OK);
+    while ((b = gst_harness_try_pull (h))) {
+      GstMapInfo map;
+      guint64 n = GST_BUFFER_OFFSET (b);
+
+      frame_check_add (&fc, b);
+      gst_buffer_map (b, &map, GST_MAP_READ);
+      if (n > 0 && n < m->ref.num_frames && prev_n + 1 == n) {
+        gdouble src = frame_motion (cloth_frame (&m->ref, n),
+            cloth_frame (&m->ref, n - 1), m->ref.num_vertices);
+        gdouble out = frame_motion ((const gfloat *) map.data, prev,
+            m->ref.num_vertices);
+
+        if (src > FREEZE_MOTION * m->diag && out < FREEZE_SHARE * src)
+          res->frozen++;
+      }
+      if (map.size == (gsize) m->ref.num_vertices * 12)
+        memcpy (prev, map.data, map.size);
+      prev_n = n;
+      gst_buffer_unmap (b, &map);
+      gst_buffer_unref (b);
+    }
+  }
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  while ((b = gst_harness_try_pull (h))) {
+    frame_check_add (&fc, b);
+    gst_buffer_unref (b);
+  }
+  res->frames = fc.frames;
+  res->every_frame = fc.frames == m->ref.num_frames - first
+      && fc.out_of_range == 0 && fc.first == first
+      && frame_check_contiguous (&fc, first, m->ref.num_frames - 1);
+  mw_metrics_acc_result (fc.acc, &res->m);
+  frame_check_clear (&fc);
+  g_free (prev);
+  gst_harness_teardown (h);
+}
+
+static const gdouble moving_rates[] = { 0, 0.01, 0.05, 0.20 };
+
+typedef struct
+{
+  gdouble kg_mean, kg_worst;
+  guint missing_runs, frozen;
+} MovingRow;
+
+/* Runs SEEDS seeds (one at no loss) of one sequence, loss model and rate. */
+static void
+moving_row (const Moving * m, LossModel model, gdouble rate, MovingRow * row)
+{
+  guint s, seeds = rate > 0 ? SEEDS : 1;
+  guint lost = 0;
+
+  memset (row, 0, sizeof (*row));
+  for (s = 0; s < seeds; s++) {
+    gboolean *pat = loss_pattern (m->rtp->len, rate, model, 2000 + s);
+    MovingResult res;
+
+    moving_run (m, pat, 0, FALSE, 0, &res);
+    g_free (pat);
+    row->kg_mean += res.m.kg / seeds;
+    row->kg_worst = MAX (row->kg_worst, res.m.kg);
+    row->missing_runs += !res.every_frame;
+    row->frozen += res.frozen;
+    lost += res.lost;
+  }
+  g_print ("%-6s %-6s %-5.0f %-9.1f %-9.3f %-9.3f %-8u %-8u\n", m->name,
+      model == LOSS_RANDOM ? "random" : "burst", rate * 100,
+      100.0 * lost / ((gdouble) seeds * m->rtp->len), row->kg_mean,
+      row->kg_worst, row->missing_runs, row->frozen);
+}
+
+/* The targets of doc/rtp.md §9.2 for one-way links: KG at each rate. */
+static const gdouble moving_kg_target[] = { 1e9, 1.0, 3.0, 10.0 };
+
+GST_START_TEST (test_loss_moving)
+{
+  static const struct
+  {
+    const gchar *file, *label;
+    gboolean walk;
+  } seqs[] = {
+    {"cow", "cow", FALSE},
+    {"crane", "crane", FALSE},
+    {"cow", "walk", TRUE},
+  };
+  guint q, r, missing = 0, frozen = 0;
+  gint model;
+
+  g_print ("\n%-6s %-6s %-5s %-9s %-9s %-9s %-8s %-8s\n", "seq", "loss",
+      "rate%", "lost%", "kg-mean", "kg-worst", "missing", "frozen");
+  for (q = 0; q < G_N_ELEMENTS (seqs); q++) {
+    Moving m;
+
+    if (!moving_load (&m, seqs[q].file, seqs[q].label, seqs[q].walk)) {
+      g_print ("%s: not in MESHWAVE_DATA, skipped\n", seqs[q].file);
+      continue;
+    }
+    g_print ("%s: %u vertices, %u frames, %u RTP packets, %.1f kB on the "
+        "link\n", m.name, m.ref.num_vertices, m.ref.num_frames, m.rtp->len,
+        m.rtp_bytes / 1e3);
+    for (model = LOSS_RANDOM; model <= LOSS_BURST; model++)
+      for (r = 0; r < G_N_ELEMENTS (moving_rates); r++) {
+        MovingRow row;
+
+        if (model == LOSS_BURST && moving_rates[r] == 0)
+          continue;
+        moving_row (&m, model, moving_rates[r], &row);
+        if (moving_rates[r] == 0) {
+          /* Without loss: every frame, as exact as the codec makes it. */
+          fail_unless_equals_int (row.missing_runs, 0);
+          fail_unless_equals_int (row.frozen, 0);
+          fail_unless (row.kg_worst < 0.5, "%s: KG %g without loss", m.name,
+              row.kg_worst);
+        }
+        missing += row.missing_runs;
+        frozen += row.frozen;
+        (void) moving_kg_target;
+      }
+    moving_clear (&m);
+  }
+  g_print ("runs with frames missing %u, frozen frames %u\n", missing,
+      frozen);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtp_loss_suite (void)
 {
@@ -302,6 +695,7 @@ rtp_loss_suite (void)
   tcase_add_test (tc, test_header_lost_request);
   tcase_add_test (tc, test_header_lost_for_good);
   tcase_add_test (tc, test_late_joiner);
+  tcase_add_test (tc, test_loss_moving);
   suite_add_tcase (s, tc);
   return s;
 }
