@@ -34,6 +34,7 @@ lib_sources = files(
   'src/decode/refs.c',         # chained packets: references, stand-ins, waiting
   'src/decode/vmask.c',        # bitmaps of vertex positions received
   'src/decode/synth.c',        # a frame summed from its nodes
+  'src/decode/conceal.c',      # predictions for what was lost
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',
   'src/io/meshio_mdd.c',

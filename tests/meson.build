@@ -21,6 +21,7 @@ unit_tests = {
   'truncation' : 'robustness',
   'dsp' : 'dsp',
   'dense' : 'robustness',
+  'conceal' : 'codec',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each

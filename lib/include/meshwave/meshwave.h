@@ -289,7 +289,12 @@ typedef struct mw_stream_info {
     uint32_t fps_num, fps_den;
     uint32_t levels;          /* wavelet levels per segment (version 1: MW_MAX_LEVELS); from
                                  version 3 the most a segment has */
-    uint32_t reserved[7];     /* zero; room for more without an ABI break (0.2.0 added
+    /* What the decoder has predicted since it was opened, for data that was
+     * lost or late when its frames were due (best effort only): */
+    uint32_t concealed_keys;  /* KEYs: the segment started from the frames before it */
+    uint32_t concealed_nodes; /* scaling nodes, from those beside them */
+    uint32_t concealed_frames;/* frames of a segment not held at all, from the last motion */
+    uint32_t reserved[4];     /* zero; room for more without an ABI break (0.2.0 added
                                  levels and this; 0.1.0 callers must be rebuilt) */
 } mw_stream_info;
 

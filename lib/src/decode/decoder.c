@@ -10,6 +10,7 @@
 #include "common/bigbuf.h"
 #include "common/bitio.h"
 #include "common/packet.h"
+#include "decode/conceal.h"
 #include "decode/decoder_internal.h"
 #include "decode/nodes.h"
 #include "decode/refs.h"
@@ -60,15 +61,14 @@ static void drop_header(mw_decoder *d)
     free(d->batch);
     d->batch = NULL;
     d->batch_count = 0;
-    free(d->last);
+    mw_dec_conceal_free(d);
     free(d->tmp_p);
     free(d->tmp_v);
     d->header_bytes = NULL;
     d->tris = NULL;
-    d->key0 = d->frame = d->last = NULL;
+    d->key0 = d->frame = NULL;
     d->tmp_p = d->tmp_v = NULL;
     d->have_header = 0;
-    d->have_last = 0;
 }
 
 void mw_decoder_reset(mw_decoder *d)
@@ -83,7 +83,7 @@ void mw_decoder_reset(mw_decoder *d)
     d->complete = 0;
     d->ended = 0;
     d->end_total = 0;
-    d->have_last = 0;
+    d->nhist = 0;
 }
 
 void mw_decoder_close(mw_decoder **pd)
@@ -124,8 +124,7 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
     d->batch_frames = d->batch_frames > BATCH_FRAMES ? BATCH_FRAMES
                     : d->batch_frames < 1 ? 1 : d->batch_frames;
     d->batch = mw_bigbuf_alloc(frame_bytes * d->batch_frames);
-    d->last = malloc(d->nch * sizeof(float));
-    if (!d->header_bytes || !d->tris || !d->key0 || !d->frame || !d->batch || !d->last) {
+    if (!d->header_bytes || !d->tris || !d->key0 || !d->frame || !d->batch) {
         drop_header(d);
         return MW_ENOMEM;
     }
@@ -175,6 +174,9 @@ int mw_decoder_get_info(mw_decoder *d, mw_stream_info *info)
     info->fps_num = d->h.fps_num;
     info->fps_den = d->h.fps_den;
     info->levels = d->h.levels;
+    info->concealed_keys = d->concealed_keys;
+    info->concealed_nodes = d->concealed_nodes;
+    info->concealed_frames = d->concealed_frames;
     return MW_OK;
 }
 
@@ -195,6 +197,7 @@ static int take_packet(mw_decoder *d, const uint8_t *data, size_t size, int conc
         d->out_pos = g->start;
     }
     if (p.type == MW_PACKET_KEY) {
+        mw_dec_conceal_key_arrived(d, g);
         if (p.segment != 0 && !g->key) {
             float *key = malloc(d->nch * sizeof(float));
             mw_reader r;
@@ -343,7 +346,13 @@ int mw_decoder_get_frame(mw_decoder *d, mw_frame_mode mode, float *xyz, uint64_t
     /* Best effort: a frame known to exist is always produced. */
     if (!complete && !g && d->out_pos >= mw_decoder_frames_known(d))
         return d->ended ? MW_EEOF : MW_EAGAIN;
-    if (g && g->key) {
+    /* Best effort: what is lost and due now is predicted. */
+    if (!complete && g) {
+        int err = g->key ? MW_OK : mw_dec_conceal_key(d, g);
+        if (err < 0 || (err = mw_dec_conceal_nodes(d, g, t)) < 0)
+            return err;
+    }
+    if (g) {
         const float *fr = mw_dec_synth_frame(d, g, t);
         if (!fr)
             return MW_ENOMEM;
@@ -351,24 +360,12 @@ int mw_decoder_get_frame(mw_decoder *d, mw_frame_mode mode, float *xyz, uint64_t
             uint32_t v = d->topo.order[r];
             memcpy(xyz + 3 * (size_t)v, fr + 3 * (size_t)r, 3 * sizeof(float));
         }
-    } else if (d->have_last) {
-        /* Nothing of this segment yet: hold the last frame. */
-        memcpy(xyz, d->last, d->nch * sizeof(float));
     } else {
-        for (uint32_t r = 0; r < d->h.nv; r++)
-            memcpy(xyz + 3 * (size_t)d->topo.order[r], d->key0 + 3 * (size_t)r, 3 * sizeof(float));
+        /* Nothing of this segment: the last motion carried on. */
+        mw_dec_conceal_frame(d, xyz);
     }
-    /* Keep a copy to hold only when the next frame may need it: when its
-     * segment or that segment's key has not arrived yet. (A segment, once
-     * here, stays until output passes it; after a seek into a gap the
-     * hold falls back to the first key.) */
-    dseg *next = mw_dec_segment_find(d, d->out_pos + 1);
-    if (next && next->key) {
-        d->have_last = 0;
-    } else {
-        memcpy(d->last, xyz, d->nch * sizeof(float));
-        d->have_last = 1;
-    }
+    if (mw_dec_conceal_note(d, g, t, complete, xyz) < 0)
+        return MW_ENOMEM;
     if (frame)
         *frame = d->out_pos;
     d->out_pos++;

@@ -5,7 +5,8 @@
  *  nodes.c     a NODES packet into its segment's nodes;
  *  refs.c      chained packets: reference nodes, stand-ins, packets waiting;
  *  vmask.c     bitmaps of the vertex positions received;
- *  synth.c     a frame summed from the nodes that cover it.
+ *  synth.c     a frame summed from the nodes that cover it;
+ *  conceal.c   predictions for lost keys, scaling nodes and segments.
  *
  * A frame is rebuilt directly from the nodes whose support covers it (the
  * per-frame term lists of order.c), not by running the synthesis cascade
@@ -59,6 +60,8 @@ typedef struct dseg {
     uint32_t levels;      /* of its transform */
     const mw_layout *L;
     float *key;           /* traversal order; NULL until known */
+    int key_guessed;      /* key is a prediction (conceal.c), not the KEY's */
+    uint8_t *guessed;     /* per node: level-0 prediction made (conceal.c) */
     float ***coef;        /* per node: its blocks of dequantised values (NULL
                              when zero), or NULL when the node is zero so far */
     uint32_t *received;   /* per node: vertices received */
@@ -142,7 +145,6 @@ struct mw_decoder {
 
     float *frame;         /* traversal-order work frame */
     float *last;          /* the last frame handed out, vertex order */
-    int have_last;
     double *tmp_p, *tmp_v;
     uint32_t nblocks;     /* blocks of BLOCK_VERTS vertices in a node */
     mw_dsp dsp;           /* the hot loops this machine runs best */
@@ -158,6 +160,12 @@ struct mw_decoder {
     size_t pending_bytes;
     int32_t *stand_in;    /* nch values: a lost reference's stand-in */
     int32_t *last0_res;   /* nch values: the coder's residuals of a packet's last level-0 node */
+    /* conceal.c: the last frames output that a prediction may start from
+     * (vertex order, hist[0] the latest), and what was predicted. */
+    float *hist[2];
+    uint64_t hist_frame[2];
+    unsigned nhist;
+    uint64_t concealed_keys, concealed_nodes, concealed_frames;
 };
 
 /* The stream's frame count as far as known: an END packet has the truth (a

@@ -4,7 +4,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "decode/conceal.h"
 #include "decode/vmask.h"
+#include "quant/quant.h"
 
 ref_slot *mw_dec_ref_find(mw_decoder *d, uint32_t seg, uint32_t node, uint32_t r0, uint32_t r1,
                           int nearest)
@@ -89,13 +91,23 @@ int mw_dec_ref_store(mw_decoder *d, uint32_t seg, uint32_t node, const int32_t *
     return MW_OK;
 }
 
-/* The stand-in is the latest earlier reference held, rescaled to want's
- * quantiser step, or zeros if there is none. Node steps differ by their
- * norms (§6 of doc/format.md) and by their packets' Δ, which can change
- * along time: step is the waiting packet's Δ, which our encoder gives a
- * chained packet's reference too. The difference, about the motion
- * between the two, then runs on through the chained packets to the end of
- * the segment. */
+/* A guessed coefficient, rounded and within the coder's range. */
+static int32_t clamp_coef(double x)
+{
+    double v = floor(x + 0.5);
+    if (!(v == v))
+        return 0;
+    return (int32_t)(v > MW_COEF_MAX ? MW_COEF_MAX : v < -MW_COEF_MAX ? -MW_COEF_MAX : v);
+}
+
+/* The stand-in, where the segment still holds earlier level-0 nodes at a
+ * position, is their motion carried on to want (conceal.c: the scaling
+ * nodes follow the motion); elsewhere the latest earlier reference held,
+ * rescaled to want's quantiser step, or zeros if there is none. Node steps
+ * differ by their norms (§6 of doc/format.md) and by their packets' Δ,
+ * which can change along time: step is the waiting packet's Δ, which our
+ * encoder gives a chained packet's reference too. What the guess misses
+ * then runs on through the chained packets to the end of the segment. */
 void mw_dec_stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, uint32_t r1,
                      double step, int32_t *out)
 {
@@ -103,19 +115,27 @@ void mw_dec_stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, u
     ref_slot *a = mw_dec_ref_find(d, g->index, want, r0, r1, 1);
     if (!a) {
         memset(out, 0, cnt * sizeof(*out));
-        return;
+    } else {
+        const int32_t *q = a->q + (size_t)r0 * 3;
+        double k = g->L->norm[a->node] > 0 ? g->L->norm[want] / g->L->norm[a->node] : 1.0;
+        /* Both steps are finite and positive (packet.c), but a corrupt pair
+         * can overflow their ratio, and 0 x inf would reach the integer cast. */
+        double ratio = a->step / step;
+        if (d->h.profile == MW_PROFILE_DEFAULT && isfinite(ratio) && ratio > 0)
+            k *= ratio;
+        for (size_t i = 0; i < cnt; i++)
+            out[i] = clamp_coef((double)q[i] * k);
     }
-    const int32_t *q = a->q + (size_t)r0 * 3;
-    double k = g->L->norm[a->node] > 0 ? g->L->norm[want] / g->L->norm[a->node] : 1.0;
-    /* Both steps are finite and positive (packet.c), but a corrupt pair can
-     * overflow their ratio, and 0 x inf would reach the integer cast. */
-    double ratio = a->step / step;
-    if (d->h.profile == MW_PROFILE_DEFAULT && isfinite(ratio) && ratio > 0)
-        k *= ratio;
-    for (size_t i = 0; i < cnt; i++) {
-        double v = floor((double)q[i] * k + 0.5);
-        out[i] = (int32_t)(v > MW_COEF_MAX ? MW_COEF_MAX : v < -MW_COEF_MAX ? -MW_COEF_MAX : v);
+    double wstep = mw_node_step(step, g->L->norm[want]);
+    uint32_t n0;
+    uint32_t *l0 = wstep > 0 && isfinite(wstep) ? mw_dec_conceal_level0(g, &n0) : NULL;
+    for (uint32_t r = r0; l0 && r < r1; r++) {
+        float v[3];
+        if (mw_dec_conceal_predict(g, want, r, l0, n0, 1, v))
+            for (int c = 0; c < 3; c++)
+                out[(size_t)(r - r0) * 3 + c] = clamp_coef(v[c] / wstep);
     }
+    free(l0);
 }
 
 int mw_dec_pending_keep(mw_decoder *d, const uint8_t *data, size_t size, const mw_packet_head *p)

@@ -133,7 +133,7 @@ int mw_dec_segment_get(mw_decoder *d, const mw_packet_head *p, dseg **out)
 
 uint32_t mw_dec_segment_complete(const dseg *g)
 {
-    if (!g->key)
+    if (!g->key || g->key_guessed)
         return 0;
     const mw_layout *L = g->L;
     return g->complete_ptr < L->count ? L->nodes[L->by_start[g->complete_ptr]].s : g->n;
@@ -161,15 +161,37 @@ void mw_dec_update_complete(mw_decoder *d)
 
 /* ---- blocks of node values ---- */
 
-int mw_dec_store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, uint32_t r0,
-                        uint32_t nvr, double step)
+/* Node i's list of blocks, created empty if it has none. */
+static float **node_blocks(mw_decoder *d, dseg *g, uint32_t i)
 {
     if (!g->coef[i]) {
         if (!(g->coef[i] = calloc(d->nblocks, sizeof(*g->coef[i]))))
-            return MW_ENOMEM;
+            return NULL;
         d->mem += d->nblocks * sizeof(*g->coef[i]);
     }
-    float **blocks = g->coef[i];
+    return g->coef[i];
+}
+
+float *mw_dec_node_block(mw_decoder *d, dseg *g, uint32_t i, uint32_t b)
+{
+    float **blocks = node_blocks(d, g, i);
+    if (!blocks)
+        return NULL;
+    if (!blocks[b]) {
+        if (!(blocks[b] = mw_slab_get(&d->blocks)))
+            return NULL;
+        memset(blocks[b], 0, BLOCK_VALUES * sizeof(float));
+        d->mem += BLOCK_VALUES * sizeof(float);
+    }
+    return blocks[b];
+}
+
+int mw_dec_store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, uint32_t r0,
+                        uint32_t nvr, double step)
+{
+    float **blocks = node_blocks(d, g, i);
+    if (!blocks)
+        return MW_ENOMEM;
     for (uint32_t r = r0; r < r0 + nvr;) {
         uint32_t b = r / BLOCK_VERTS, end = (b + 1) * BLOCK_VERTS;
         if (end > r0 + nvr)
@@ -179,12 +201,8 @@ int mw_dec_store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, ui
         int any = 0;
         for (size_t c = 0; src && c < cnt && !any; c++)
             any = src[c] != 0;
-        if (any && !blocks[b]) {
-            if (!(blocks[b] = mw_slab_get(&d->blocks)))
-                return MW_ENOMEM;
-            memset(blocks[b], 0, BLOCK_VALUES * sizeof(float));
-            d->mem += BLOCK_VALUES * sizeof(float);
-        }
+        if (any && !blocks[b] && !mw_dec_node_block(d, g, i, b))
+            return MW_ENOMEM;
         /* Written when nonzero, or over values of an earlier copy. */
         if (blocks[b]) {
             float *dst = blocks[b] + (size_t)(r % BLOCK_VERTS) * 3;
@@ -229,6 +247,7 @@ void mw_dec_segment_free(mw_decoder *d, dseg *g)
     free(g->coef);
     free(g->vmask);
     free(g->received);
+    free(g->guessed);
     if (g->key && g->key != d->key0)
         free(g->key);
     free(g->acc_p);

@@ -32,5 +32,7 @@ void mw_dec_release(mw_decoder *d);
  * nonzero. MW_ENOMEM. */
 int mw_dec_store_values(mw_decoder *d, dseg *g, uint32_t i, const int32_t *q, uint32_t r0,
                         uint32_t nvr, double step);
+/* Block b of node i, created as zeros if it is not held; NULL: no memory. */
+float *mw_dec_node_block(mw_decoder *d, dseg *g, uint32_t i, uint32_t b);
 
 #endif

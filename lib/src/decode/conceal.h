@@ -1,0 +1,42 @@
+/*
+ * Concealment: what stands in, when a frame is due, for what was lost.
+ * A segment whose KEY is missing starts from the frames output before it,
+ * their motion carried on; a scaling (level-0) node missing over some
+ * vertices is predicted from the level-0 nodes held beside it; frames of
+ * a segment that is missing altogether carry the last motion on. Nothing
+ * is frozen. Guesses never make a frame complete, and what arrives later
+ * replaces them.
+ */
+#ifndef MW_DEC_CONCEAL_H
+#define MW_DEC_CONCEAL_H
+
+#include <stdint.h>
+
+#include "decode/decoder_internal.h"
+
+/* Gives segment g, whose key has not come, a predicted one. MW_ENOMEM. */
+int mw_dec_conceal_key(mw_decoder *d, dseg *g);
+/* The real key of g has come: forgets the guess and what was built on it. */
+void mw_dec_conceal_key_arrived(mw_decoder *d, dseg *g);
+/* Predicts the level-0 nodes of frame t of g (segment-relative) that
+ * are missing over some vertices. MW_ENOMEM. */
+int mw_dec_conceal_nodes(mw_decoder *d, dseg *g, uint32_t t);
+/* The level-0 nodes of g by row (*n0 of them; the caller frees), NULL
+ * when out of memory. */
+uint32_t *mw_dec_conceal_level0(const dseg *g, uint32_t *n0);
+/* Predicts the values of level-0 node i at position r (3 floats) from the
+ * level-0 nodes of g that hold it (l0: mw_dec_conceal_level0), with
+ * below_only from earlier rows only. 0 when none holds it. */
+int mw_dec_conceal_predict(const dseg *g, uint32_t i, uint32_t r, const uint32_t *l0, uint32_t n0,
+                           int below_only, float out[3]);
+/* Writes frame d->out_pos (vertex order), whose segment is not held, from
+ * the last frames output. */
+void mw_dec_conceal_frame(mw_decoder *d, float *xyz);
+/* Keeps output frame xyz (vertex order) when a prediction may need it:
+ * near the end of its segment g (t: segment-relative), or when it was
+ * not complete. MW_ENOMEM. */
+int mw_dec_conceal_note(mw_decoder *d, const dseg *g, uint32_t t, int complete, const float *xyz);
+/* Frees the history. */
+void mw_dec_conceal_free(mw_decoder *d);
+
+#endif
