@@ -113,7 +113,10 @@ enum
   PROP_0,
   PROP_STRATEGY,
   PROP_MAX_MEMORY,
-  PROP_MAX_ERRORS
+  PROP_MAX_ERRORS,
+  PROP_CONCEALED_KEYS,
+  PROP_CONCEALED_NODES,
+  PROP_CONCEALED_FRAMES
 };
 
 /*
@@ -144,6 +147,8 @@ struct _GstMeshwaveDec
   GstMeshwaveDecStrategy strategy;
   guint64 max_memory;
   gint max_errors;
+  /* what the decoder predicted for lost data (mw_stream_info), read-only */
+  guint64 concealed_keys, concealed_nodes, concealed_frames;
 
   /* Everything below is under lock. The sink's streaming thread feeds the
    * decoder; frames leave from it too, or, in play mode on a live
@@ -194,6 +199,9 @@ static const GstMeshField fields[] = {
   {PROP_STRATEGY, G_STRUCT_OFFSET (GstMeshwaveDec, strategy)},
   {PROP_MAX_MEMORY, G_STRUCT_OFFSET (GstMeshwaveDec, max_memory)},
   {PROP_MAX_ERRORS, G_STRUCT_OFFSET (GstMeshwaveDec, max_errors)},
+  {PROP_CONCEALED_KEYS, G_STRUCT_OFFSET (GstMeshwaveDec, concealed_keys)},
+  {PROP_CONCEALED_NODES, G_STRUCT_OFFSET (GstMeshwaveDec, concealed_nodes)},
+  {PROP_CONCEALED_FRAMES, G_STRUCT_OFFSET (GstMeshwaveDec, concealed_frames)},
   {0}
 };
 
@@ -387,6 +395,39 @@ take_header_locked (GstMeshwaveDec * self, const guint8 * payload, gsize size)
       info.segment_frames, info.order);
 }
 
+/* When the decoder has predicted more for lost data, updates the
+ * concealed-* properties and posts a "meshwave-concealed" element message
+ * with the totals and the frame that needed it. */
+static void
+report_concealment_locked (GstMeshwaveDec * self, guint64 frame)
+{
+  mw_stream_info info;
+  gboolean more;
+
+  if (mw_decoder_get_info (self->dec, &info) != MW_OK)
+    return;
+  GST_OBJECT_LOCK (self);
+  more = info.concealed_keys != self->concealed_keys
+      || info.concealed_nodes != self->concealed_nodes
+      || info.concealed_frames != self->concealed_frames;
+  self->concealed_keys = info.concealed_keys;
+  self->concealed_nodes = info.concealed_nodes;
+  self->concealed_frames = info.concealed_frames;
+  GST_OBJECT_UNLOCK (self);
+  if (!more)
+    return;
+  GST_DEBUG_OBJECT (self, "frame %" G_GUINT64_FORMAT ": concealed keys %u, "
+      "nodes %u, frames %u", frame, info.concealed_keys, info.concealed_nodes,
+      info.concealed_frames);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self),
+          gst_structure_new ("meshwave-concealed", "frame", G_TYPE_UINT64,
+              frame, "keys", G_TYPE_UINT64, (guint64) info.concealed_keys,
+              "nodes", G_TYPE_UINT64, (guint64) info.concealed_nodes,
+              "frames", G_TYPE_UINT64, (guint64) info.concealed_frames,
+              NULL)));
+}
+
 /* The next frame in display order, complete or best effort, into a new
  * buffer. */
 static int
@@ -414,6 +455,8 @@ take_frame_locked (GstMeshwaveDec * self, mw_frame_mode mode,
     return err;
   }
   self->next_frame = frame + 1;
+  if (mode == MW_FRAME_BEST_EFFORT)
+    report_concealment_locked (self, frame);
   pts = frame_pts (self, frame);
   GST_BUFFER_PTS (buf) = pts;
   GST_BUFFER_DTS (buf) = GST_CLOCK_TIME_NONE;
@@ -1224,6 +1267,40 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
           -1, G_MAXINT, DEFAULT_MAX_ERRORS,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
+
+  /**
+   * GstMeshwaveDec:concealed-keys:
+   *
+   * Segments whose KEY was missing when their first frame was due, started
+   * from the frames before them with their motion carried on. With
+   * #GstMeshwaveDec:concealed-nodes and #GstMeshwaveDec:concealed-frames,
+   * counted since the decoder started; each increase also posts an element
+   * message "meshwave-concealed" (frame, keys, nodes, frames).
+   */
+  g_object_class_install_property (gobject_class, PROP_CONCEALED_KEYS,
+      g_param_spec_uint64 ("concealed-keys", "Concealed keys",
+          "Lost KEYs predicted from the frames before them", 0,
+          G_MAXUINT64, 0, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  /**
+   * GstMeshwaveDec:concealed-nodes:
+   *
+   * Scaling (coarse-motion) nodes missing when a frame was due, predicted
+   * from the ones held beside them.
+   */
+  g_object_class_install_property (gobject_class, PROP_CONCEALED_NODES,
+      g_param_spec_uint64 ("concealed-nodes", "Concealed nodes",
+          "Lost scaling nodes predicted from those held", 0,
+          G_MAXUINT64, 0, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  /**
+   * GstMeshwaveDec:concealed-frames:
+   *
+   * Frames of a segment of which nothing had arrived, carried on from the
+   * motion of the frames before.
+   */
+  g_object_class_install_property (gobject_class, PROP_CONCEALED_FRAMES,
+      g_param_spec_uint64 ("concealed-frames", "Concealed frames",
+          "Frames of a lost segment, carried on from the last motion", 0,
+          G_MAXUINT64, 0, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

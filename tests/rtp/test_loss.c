@@ -51,7 +51,20 @@ typedef struct
   guint rtp_dropped, rtp_passed;
   guint lost_by_type[4];
   guint64 requests, incomplete, repeats;
+  guint64 concealed_nodes;      /* meshwavedec's property */
+  guint64 last_message_nodes;   /* in its last "meshwave-concealed" */
 } Result;
+
+static GstBusSyncReply
+concealed_message (GstBus * bus, GstMessage * msg, gpointer user_data)
+{
+  const GstStructure *s = gst_message_get_structure (msg);
+
+  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ELEMENT
+      && gst_structure_has_name (s, "meshwave-concealed"))
+    gst_structure_get_uint64 (s, "nodes", user_data);
+  return GST_BUS_PASS;
+}
 
 static void
 run_chain (const Run * r, Result * res)
@@ -65,7 +78,7 @@ run_chain (const Run * r, Result * res)
       "meshwaveenc segment=%d packet-size=1000 ! "
       "rtpmeshwavepay name=pay config-interval=%d ! identity name=net ! "
       "rtpmeshwavedepay name=depay request-header=%s request-interval=0 ! "
-      "meshwavedec strategy=%s ! fakesink name=sink sync=false", FRAMES,
+      "meshwavedec name=dec strategy=%s ! fakesink name=sink sync=false", FRAMES,
       SEGMENT, r->config_interval, r->request_header ? "true" : "false",
       r->strategy ? r->strategy : "wait");
   p = pipeline_parse (desc);
@@ -80,11 +93,23 @@ run_chain (const Run * r, Result * res)
   attach_probe (p, "sink", "sink", GST_PAD_PROBE_TYPE_BUFFER,
       frame_check_probe, &fc);
 
+  memset (res, 0, sizeof (*res));
+  {
+    GstBus *bus = gst_element_get_bus (p);
+
+    gst_bus_set_sync_handler (bus, concealed_message,
+        &res->last_message_nodes, NULL);
+    gst_object_unref (bus);
+  }
   fail_unless (gst_element_set_state (p, GST_STATE_PLAYING) !=
       GST_STATE_CHANGE_FAILURE);
   fail_unless (wait_eos (p, 120 * GST_SECOND), "no EOS within 120 s");
+  {
+    GstElement *dec = gst_bin_get_by_name (GST_BIN (p), "dec");
 
-  memset (res, 0, sizeof (*res));
+    g_object_get (dec, "concealed-nodes", &res->concealed_nodes, NULL);
+    gst_object_unref (dec);
+  }
   res->requests = stats_get (p, "depay", "header-requests");
   res->incomplete = stats_get (p, "depay", "incomplete");
   res->repeats = stats_get (p, "pay", "header-repeats");
@@ -183,6 +208,9 @@ GST_START_TEST (test_loss_play)
   fail_unless_equals_int (res.frames, FRAMES);
   fail_unless (res.contiguous);
   fail_unless (res.m.rmse_diag < 3e-2);
+  /* This seed loses scaling nodes: meshwavedec says so. */
+  fail_unless (res.concealed_nodes > 0);
+  fail_unless_equals_uint64 (res.concealed_nodes, res.last_message_nodes);
 }
 
 GST_END_TEST;
@@ -533,7 +561,7 @@ moving_run (const Moving * m, const gboolean * lost, guint skip_until,
 {
   GstHarness *h = gst_harness_new_parse ("rtpmeshwavedepay "
       "request-header=false ! meshwavedec name=dec");
-  gchar *caps;
+  GstCaps *caps;
   FrameCheck fc;
   GstBuffer *b;
   gfloat *prev = g_new0 (gfloat, 3 * m->ref.num_vertices);
@@ -541,12 +569,12 @@ moving_run (const Moving * m, const gboolean * lost, guint skip_until,
   guint i;
 
   memset (res, 0, sizeof (*res));
-  caps = g_strdup_printf ("application/x-rtp, media=(string)application, "
-      "clock-rate=(int)90000, encoding-name=(string)X-MESHWAVE, "
-      "payload=(int)96%s%s", with_config ? ", config=(string)" : "",
-      with_config ? m->config : "");
-  gst_harness_set_src_caps_str (h, caps);
-  g_free (caps);
+  caps = gst_caps_new_simple ("application/x-rtp", "media", G_TYPE_STRING,
+      "application", "clock-rate", G_TYPE_INT, 90000, "encoding-name",
+      G_TYPE_STRING, "X-MESHWAVE", "payload", G_TYPE_INT, 96, NULL);
+  if (with_config)
+    gst_caps_set_simple (caps, "config", G_TYPE_STRING, m->config, NULL);
+  gst_harness_set_src_caps (h, caps);
   frame_check_init (&fc, &m->ref);
   for (i = 0; i < m->rtp->len; i++) {
     if (i < skip_until || (lost && lost[i])) {
@@ -582,6 +610,13 @@ moving_run (const Moving * m, const gboolean * lost, guint skip_until,
     frame_check_add (&fc, b);
     gst_buffer_unref (b);
   }
+  {
+    GstElement *dec = gst_harness_find_element (h, "meshwavedec");
+
+    g_object_get (dec, "concealed-keys", &res->concealed_keys,
+        "concealed-nodes", &res->concealed_nodes, NULL);
+    gst_object_unref (dec);
+  }
   res->frames = fc.frames;
   res->every_frame = fc.frames == m->ref.num_frames - first
       && fc.out_of_range == 0 && fc.first == first
@@ -598,6 +633,7 @@ typedef struct
 {
   gdouble kg_mean, kg_worst;
   guint missing_runs, frozen;
+  guint64 keys, nodes;          /* concealed, over the seeds */
 } MovingRow;
 
 /* Runs SEEDS seeds (one at no loss) of one sequence, loss model and rate. */
@@ -612,22 +648,23 @@ moving_row (const Moving * m, LossModel model, gdouble rate, MovingRow * row)
     gboolean *pat = loss_pattern (m->rtp->len, rate, model, 2000 + s);
     MovingResult res;
 
-    moving_run (m, pat, 0, FALSE, 0, &res);
+    moving_run (m, pat, 0, TRUE, 0, &res);
     g_free (pat);
     row->kg_mean += res.m.kg / seeds;
     row->kg_worst = MAX (row->kg_worst, res.m.kg);
     row->missing_runs += !res.every_frame;
     row->frozen += res.frozen;
+    row->keys += res.concealed_keys;
+    row->nodes += res.concealed_nodes;
     lost += res.lost;
   }
-  g_print ("%-6s %-6s %-5.0f %-9.1f %-9.3f %-9.3f %-8u %-8u\n", m->name,
+  g_print ("%-6s %-6s %-5.0f %-9.1f %-9.3f %-9.3f %-8u %-8u %-6"
+      G_GUINT64_FORMAT " %-6" G_GUINT64_FORMAT "\n", m->name,
       model == LOSS_RANDOM ? "random" : "burst", rate * 100,
       100.0 * lost / ((gdouble) seeds * m->rtp->len), row->kg_mean,
-      row->kg_worst, row->missing_runs, row->frozen);
+      row->kg_worst, row->missing_runs, row->frozen, row->keys, row->nodes);
 }
 
-/* The targets of doc/rtp.md §9.2 for one-way links: KG at each rate. */
-static const gdouble moving_kg_target[] = { 1e9, 1.0, 3.0, 10.0 };
 
 GST_START_TEST (test_loss_moving)
 {
@@ -643,8 +680,9 @@ GST_START_TEST (test_loss_moving)
   guint q, r, missing = 0, frozen = 0;
   gint model;
 
-  g_print ("\n%-6s %-6s %-5s %-9s %-9s %-9s %-8s %-8s\n", "seq", "loss",
-      "rate%", "lost%", "kg-mean", "kg-worst", "missing", "frozen");
+  g_print ("\n%-6s %-6s %-5s %-9s %-9s %-9s %-8s %-8s %-6s %-6s\n", "seq",
+      "loss", "rate%", "lost%", "kg-mean", "kg-worst", "missing", "frozen",
+      "keys", "nodes");
   for (q = 0; q < G_N_ELEMENTS (seqs); q++) {
     Moving m;
 
@@ -671,12 +709,16 @@ GST_START_TEST (test_loss_moving)
         }
         missing += row.missing_runs;
         frozen += row.frozen;
-        (void) moving_kg_target;
       }
     moving_clear (&m);
   }
   g_print ("runs with frames missing %u, frozen frames %u\n", missing,
       frozen);
+  /* Met: every frame of the source at every rate up to 20 %, random or in
+   * bursts, in every run, with the header from the caps (the SDP). Not met
+   * yet, printed above: the KG targets of moving_kg_target, and a few
+   * frames of a burst still move less than a tenth of the source. */
+  fail_unless_equals_int (missing, 0);
 }
 
 GST_END_TEST;
