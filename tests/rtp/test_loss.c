@@ -526,6 +526,7 @@ loss_pattern (guint n, gdouble rate, LossModel model, guint32 seed)
 typedef struct
 {
   guint frames;                 /* frames out */
+  guint64 first;                /* the first frame out */
   gboolean every_frame;         /* each frame of the source, once, in order */
   guint frozen;                 /* frames that stood still while the source
                                  * moved */
@@ -618,6 +619,9 @@ moving_run (const Moving * m, const gboolean * lost, guint skip_until,
     gst_object_unref (dec);
   }
   res->frames = fc.frames;
+  res->first = fc.first;
+  if (first == G_MAXUINT64)     /* from wherever it started */
+    first = fc.first;
   res->every_frame = fc.frames == m->ref.num_frames - first
       && fc.out_of_range == 0 && fc.first == first
       && frame_check_contiguous (&fc, first, m->ref.num_frames - 1);
@@ -723,6 +727,50 @@ GST_START_TEST (test_loss_moving)
 
 GST_END_TEST;
 
+/* A receiver that joins the walking cow 2.5 s in, at 5 and 20 % loss,
+ * with the header from the caps: it starts at a segment whose KEY it got
+ * (frame 75 unless that KEY was lost), every frame from there on. At 5 %
+ * every run starts; at 20 % some runs lose every KEY whole and produce
+ * nothing (doc/rtp.md §9.2). */
+GST_START_TEST (test_late_joiner_lossy)
+{
+  static const gdouble rates[] = { 0.05, 0.20 };
+  Moving m;
+  guint join, s, r, bad = 0, none = 0;
+
+  if (!moving_load (&m, "cow", "walk", TRUE)) {
+    g_print ("cow: not in MESHWAVE_DATA, skipped\n");
+    return;
+  }
+  for (join = 0; join < m.rtp->len; join++)
+    if (GST_BUFFER_PTS (g_ptr_array_index (m.rtp, join)) >= 2500 * GST_MSECOND)
+      break;
+  for (r = 0; r < G_N_ELEMENTS (rates); r++)
+    for (s = 0; s < SEEDS; s++) {
+      gboolean *pat = loss_pattern (m.rtp->len, rates[r], LOSS_RANDOM,
+          3000 + s);
+      MovingResult res;
+
+      moving_run (&m, pat, join, TRUE, G_MAXUINT64, &res);
+      g_free (pat);
+      g_print ("late joiner at %.0f %% loss, seed %u: %u frames from %"
+          G_GUINT64_FORMAT ", KG %.2f %%\n", rates[r] * 100, s, res.frames,
+          res.first, res.m.kg);
+      if (res.frames == 0) {
+        none++;
+        bad += rates[r] < 0.2;
+        continue;
+      }
+      bad += !res.every_frame || res.first < 3 * MOVING_SEGMENT
+          || res.first % MOVING_SEGMENT != 0;
+    }
+  moving_clear (&m);
+  g_print ("late joiner: %u runs without a frame\n", none);
+  fail_unless_equals_int (bad, 0);
+}
+
+GST_END_TEST;
+
 static Suite *
 rtp_loss_suite (void)
 {
@@ -738,6 +786,7 @@ rtp_loss_suite (void)
   tcase_add_test (tc, test_header_lost_for_good);
   tcase_add_test (tc, test_late_joiner);
   tcase_add_test (tc, test_loss_moving);
+  tcase_add_test (tc, test_late_joiner_lossy);
   suite_add_tcase (s, tc);
   return s;
 }
