@@ -29,6 +29,16 @@
  *   pipeline `play` behaves like `wait`, except that at EOS every remaining
  *   frame is pushed best effort.
  *
+ * What was lost is concealed when its frames are due, never frozen: a
+ * segment whose KEY is missing starts from the frames before it with
+ * their motion carried on, missing scaling (coarse-motion) nodes are
+ * predicted from those held beside them, and the frames of a segment of
+ * which nothing came carry the last motion on. The read-only
+ * #GstMeshwaveDec:concealed-keys, #GstMeshwaveDec:concealed-nodes and
+ * #GstMeshwaveDec:concealed-frames count them, and each increase posts an
+ * element message `meshwave-concealed` (fields `frame`, `keys`, `nodes`,
+ * `frames`, guint64).
+ *
  * Damaged input never stops the decoder: a corrupt packet is dropped with a
  * warning and the frames it belonged to come out coarser; a stream in
  * which no header ever arrives is an error, and so are more than
