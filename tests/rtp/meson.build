@@ -19,7 +19,7 @@ if have_rtp_elements and gstcheck_dep.found()
   # name : [timeout in seconds, run alone (live, timing-sensitive)]
   rtp_tests = {
     'payload' : [120, false],
-    'loss' : [300, false],
+    'loss' : [600, false],
     'rtpbin' : [300, true],
     'bandwidth' : [600, true],
   }

@@ -727,6 +727,76 @@ GST_START_TEST (test_loss_moving)
 
 GST_END_TEST;
 
+/* Protection measured: the KEY packets sent twice (a KEY is then lost only
+ * when both copies are), against the stream as it is, at 1 and 5 %
+ * random loss. Prints the overhead (the KEYs' share of the bytes) and KG;
+ * asserts that the second copy saves KEYs. */
+GST_START_TEST (test_loss_protection)
+{
+  static const gchar *labels[] = { "cow", "walk" };
+  static const gdouble rates[] = { 0.01, 0.05 };
+  guint q, r, s, i;
+
+  g_print ("\n%-6s %-5s %-12s %-9s %-9s %-9s %-6s\n", "seq", "rate%",
+      "protection", "overhead%", "kg-mean", "kg-worst", "keys");
+  for (q = 0; q < G_N_ELEMENTS (labels); q++) {
+    Moving m;
+    guint64 key_bytes = 0;
+
+    if (!moving_load (&m, "cow", labels[q], q == 1)) {
+      g_print ("cow: not in MESHWAVE_DATA, skipped\n");
+      return;
+    }
+    for (i = 0; i < m.rtp->len; i++) {
+      GstBuffer *b = g_ptr_array_index (m.rtp, i);
+      PayHeader h;
+
+      if (pay_header_parse (b, &h) && h.type == MW_PACKET_KEY)
+        key_bytes += gst_buffer_get_size (b) + 28;
+    }
+    for (r = 0; r < G_N_ELEMENTS (rates); r++) {
+      gint twice;
+      guint64 keys[2] = { 0, 0 };
+
+      for (twice = 0; twice < 2; twice++) {
+        gdouble mean = 0, worst = 0;
+
+        for (s = 0; s < SEEDS; s++) {
+          gboolean *pat = loss_pattern (m.rtp->len, rates[r], LOSS_RANDOM,
+              2000 + s);
+          gboolean *copy = loss_pattern (m.rtp->len, rates[r], LOSS_RANDOM,
+              5000 + s);
+          MovingResult res;
+
+          for (i = 0; twice && i < m.rtp->len; i++) {
+            PayHeader h;
+
+            if (pay_header_parse (g_ptr_array_index (m.rtp, i), &h)
+                && h.type == MW_PACKET_KEY)
+              pat[i] = pat[i] && copy[i];
+          }
+          moving_run (&m, pat, 0, TRUE, 0, &res);
+          g_free (pat);
+          g_free (copy);
+          mean += res.m.kg / SEEDS;
+          worst = MAX (worst, res.m.kg);
+          keys[twice] += res.concealed_keys;
+        }
+        g_print ("%-6s %-5.0f %-12s %-9.1f %-9.3f %-9.3f %-6" G_GUINT64_FORMAT
+            "\n", m.name, rates[r] * 100, twice ? "KEYs twice" : "none",
+            twice ? 100.0 * key_bytes / m.rtp_bytes : 0.0, mean, worst,
+            keys[twice]);
+      }
+      fail_unless (keys[1] < keys[0], "%s at %g: %" G_GUINT64_FORMAT
+          " KEYs concealed with two copies, %" G_GUINT64_FORMAT " with one",
+          m.name, rates[r], keys[1], keys[0]);
+    }
+    moving_clear (&m);
+  }
+}
+
+GST_END_TEST;
+
 /* A receiver that joins the walking cow 2.5 s in, at 5 and 20 % loss,
  * with the header from the caps: it starts at a segment whose KEY it got
  * (frame 75 unless that KEY was lost), every frame from there on. At 5 %
@@ -777,7 +847,9 @@ rtp_loss_suite (void)
   Suite *s = suite_create ("rtp-loss");
   TCase *tc = tcase_create ("general");
 
-  tcase_set_timeout (tc, 240);
+  /* The moving sequences take about 2 min on the 2-core machine, more
+   * under the sanitizers. */
+  tcase_set_timeout (tc, 540);
   tcase_add_checked_fixture (tc, setup, teardown);
   tcase_add_test (tc, test_loss_rates);
   tcase_add_test (tc, test_loss_play);
@@ -787,6 +859,7 @@ rtp_loss_suite (void)
   tcase_add_test (tc, test_late_joiner);
   tcase_add_test (tc, test_loss_moving);
   tcase_add_test (tc, test_late_joiner_lossy);
+  tcase_add_test (tc, test_loss_protection);
   suite_add_tcase (s, tc);
   return s;
 }

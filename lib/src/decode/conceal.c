@@ -100,30 +100,42 @@ uint32_t *mw_dec_conceal_level0(const dseg *g, uint32_t *n0)
     return l0;
 }
 
+uint32_t mw_dec_conceal_index(const dseg *g, const uint32_t *l0, uint32_t n0, uint32_t i)
+{
+    uint32_t lo = 0, hi = n0, row = g->L->nodes[i].row;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (g->L->nodes[l0[mid]].row < row)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
 /* Rows of level 0 are the scaling coefficients in time order; their
- * values follow the motion. Node i at position r: linear between the
- * nearest rows below and above that have it, else carried on from the two
- * below (or above), else copied from the one there is. */
-int mw_dec_conceal_predict(const dseg *g, uint32_t i, uint32_t r, const uint32_t *l0, uint32_t n0,
+ * values follow the motion. Node i = l0[at] at position r: linear between
+ * the nearest rows below and above that have it, else carried on from the
+ * two below (or above), else copied from the one there is. Only the
+ * CONCEAL_REACH rows on each side are looked at: beyond, a guess is
+ * worth little, and the work per position stays bounded. */
+#define CONCEAL_REACH 4
+int mw_dec_conceal_predict(const dseg *g, const uint32_t *l0, uint32_t n0, uint32_t at, uint32_t r,
                            int below_only, float out[3])
 {
     const mw_layout *L = g->L;
-    uint32_t row = L->nodes[i].row;
+    uint32_t i = l0[at], row = L->nodes[i].row;
     int32_t lo[2] = {-1, -1}, hi[2] = {-1, -1};
-    for (uint32_t k = 0; k < n0; k++) {
-        uint32_t j = l0[k];
-        if (j == i || !has_position(g, j, r))
+    for (uint32_t k = at, n = 0; k-- > 0 && n < CONCEAL_REACH && lo[1] < 0; n++) {
+        if (!has_position(g, l0[k], r))
             continue;
-        if (L->nodes[j].row < row) {
-            lo[1] = lo[0];
-            lo[0] = (int32_t)j;
-        } else if (below_only) {
-            break;
-        } else if (hi[0] < 0) {
-            hi[0] = (int32_t)j;
-        } else if (hi[1] < 0) {
-            hi[1] = (int32_t)j;
-        }
+        lo[lo[0] < 0 ? 0 : 1] = (int32_t)l0[k];
+    }
+    for (uint32_t k = at + 1, n = 0; !below_only && k < n0 && n < CONCEAL_REACH && hi[1] < 0;
+         k++, n++) {
+        if (!has_position(g, l0[k], r))
+            continue;
+        hi[hi[0] < 0 ? 0 : 1] = (int32_t)l0[k];
     }
     int32_t a = lo[0] >= 0 ? lo[0] : hi[0];
     int32_t b = lo[0] >= 0 ? (hi[0] >= 0 ? hi[0] : lo[1]) : hi[1];
@@ -140,13 +152,18 @@ int mw_dec_conceal_predict(const dseg *g, uint32_t i, uint32_t r, const uint32_t
     return 1;
 }
 
-/* Fills the positions node i lacks. */
+/* Fills the positions node i lacks, within the caller's memory bound. */
 static int predict_node(mw_decoder *d, dseg *g, uint32_t i, const uint32_t *l0, uint32_t n0)
 {
+    uint32_t at = mw_dec_conceal_index(g, l0, n0, i);
+    uint64_t most = BLOCK_VALUES * sizeof(float) + (uint64_t)d->nblocks * sizeof(float *);
     for (uint32_t r = 0; r < d->h.nv; r++) {
         float v[3];
-        if (has_position(g, i, r) || !mw_dec_conceal_predict(g, i, r, l0, n0, 0, v))
+        if (has_position(g, i, r) || !mw_dec_conceal_predict(g, l0, n0, at, r, 0, v))
             continue; /* held, or nobody has it: it stays zero */
+        float **blocks = g->coef[i];
+        if ((!blocks || !blocks[r / BLOCK_VERTS]) && d->mem + most > d->s.max_memory)
+            continue; /* no room for a guess */
         float *dst = mw_dec_node_block(d, g, i, r / BLOCK_VERTS);
         if (!dst)
             return MW_ENOMEM;
