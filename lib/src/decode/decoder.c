@@ -384,6 +384,8 @@ int mw_decoder_seek(mw_decoder *d, uint64_t frame)
             (d->h.prefilter != MW_PREFILTER_POSITION && frame - g->start + 1 < g->acc_pos))
             return MW_EINVAL;
     }
+    if (frame != d->out_pos)
+        d->nhist = 0; /* the frames before are not the ones output */
     d->out_pos = frame;
     d->out_set = 1;
     mw_dec_release(d);
