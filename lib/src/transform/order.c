@@ -46,6 +46,45 @@ static int cmp_u64(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
+/* Frames of node i's sum of squares, for a basis of wl samples. */
+static size_t summed_frames(const mw_layout *L, mw_prefilter pf, size_t wl, uint32_t i)
+{
+    size_t k = L->n - L->nodes[i].s;
+    return pf == MW_PREFILTER_POSITION && wl < k ? wl : k;
+}
+
+/* The norms of a run of nodes whose basis is the same samples w[0 .. wl-1]
+ * from each one's first frame s. A node's effect on positions is its
+ * samples integrated once per order of the pre-filter; it is zero before s
+ * and, without a pre-filter, after the support too, and zeros add exactly
+ * nothing, so its sum of squares runs over frames s .. last only. From s
+ * on, every node of the run sees the same terms in the same order, only
+ * cut at its own last frame: one running sum over the longest gives every
+ * node's norm in the same bits as its own sum, and a long segment costs
+ * frames x runs rather than frames x nodes. eff holds n doubles. */
+static void run_norms(mw_layout *L, mw_prefilter pf, const double *w, size_t wl,
+                      const uint32_t *run, uint32_t nrun, double *eff)
+{
+    size_t most = 0;
+    for (uint32_t r = 0; r < nrun; r++) {
+        size_t k = summed_frames(L, pf, wl, run[r]);
+        most = k > most ? k : most;
+    }
+    for (size_t t = 0; t < most; t++)
+        eff[t] = t < wl ? w[t] : 0.0;
+    for (int p = 0; p < (int)pf; p++)
+        for (size_t t = 1; t < most; t++)
+            eff[t] += eff[t - 1];
+    /* Each eff[t] becomes the sum of squares through frame s + t. */
+    double e2 = 0;
+    for (size_t t = 0; t < most; t++) {
+        e2 += eff[t] * eff[t];
+        eff[t] = e2;
+    }
+    for (uint32_t r = 0; r < nrun; r++)
+        L->norm[run[r]] = sqrt(eff[summed_frames(L, pf, wl, run[r]) - 1]);
+}
+
 void mw_layout_free(mw_layout *L)
 {
     if (!L)
@@ -81,12 +120,14 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
     double *eff = malloc(n * sizeof(*eff));
     uint32_t *fill = malloc((size_t)n * sizeof(*fill));
     uint64_t *keys = malloc(m * sizeof(*keys));
+    double *wrun = malloc(m * sizeof(*wrun));
+    uint32_t *run = malloc(m * sizeof(*run));
     L->nodes = malloc(m * sizeof(*L->nodes));
     L->norm = malloc(m * sizeof(*L->norm));
     L->frame_start = calloc((size_t)n + 1, sizeof(*L->frame_start));
     L->by_start = malloc(m * sizeof(*L->by_start));
     L->prev0 = malloc(m * sizeof(*L->prev0));
-    if (!rows || !w || !eff || !fill || !keys || !L->nodes || !L->norm ||
+    if (!rows || !w || !eff || !fill || !keys || !wrun || !run || !L->nodes || !L->norm ||
         !L->frame_start || !L->by_start || !L->prev0)
         goto fail;
     L->n = n;
@@ -142,37 +183,37 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
         fill[t] = L->frame_start[t];
 
     /* Terms go in row order, whatever the transmission order, so that every
-     * order sums a frame alike and decodes to the same floats. */
+     * order sums a frame alike and decodes to the same floats. Row order
+     * also puts a level's translates side by side: runs of them share one
+     * basis, bit for bit, and so one sum (run_norms). */
     for (uint32_t i = 0; i < count; i++)
         keys[i] = (uint64_t)L->nodes[i].row << 32 | i;
     qsort(keys, count, sizeof(*keys), cmp_u64);
+    size_t run_len = 0;
+    uint32_t nrun = 0;
     for (uint32_t ki = 0; ki < count; ki++) {
         uint32_t i = (uint32_t)keys[ki];
         size_t f, l;
         mw_bspline_basis(b, L->nodes[i].row, w, &f, &l);
-        /* The node's effect on positions: its samples, integrated once per
-         * order of the pre-filter, over the real frames. It is zero before
-         * the support, and without a pre-filter after it too; zeros add
-         * exactly nothing, so only frames f .. last are summed, which keeps
-         * a long segment's layout from costing frames x nodes. */
-        size_t last = pf == MW_PREFILTER_POSITION && l < n ? l : n - 1;
-        memset(eff + f, 0, (last - f + 1) * sizeof(*eff));
-        for (size_t t = f; t <= l && t < n; t++) {
-            eff[t] = w[t - f];
+        for (size_t t = f; t <= l && t < n; t++)
             if (w[t - f] != 0.0) {
                 L->terms[fill[t]].node = i;
                 L->terms[fill[t]].weight = (float)w[t - f];
                 fill[t]++;
             }
+        size_t len = l - f + 1;
+        if (nrun && (len != run_len || memcmp(w, wrun, len * sizeof(*w)) != 0)) {
+            run_norms(L, pf, wrun, run_len, run, nrun, eff);
+            nrun = 0;
         }
-        for (int p = 0; p < (int)pf; p++)
-            for (size_t t = f + 1; t <= last; t++)
-                eff[t] += eff[t - 1];
-        double e2 = 0;
-        for (size_t t = f; t <= last; t++)
-            e2 += eff[t] * eff[t];
-        L->norm[i] = sqrt(e2);
+        if (!nrun) {
+            memcpy(wrun, w, len * sizeof(*w));
+            run_len = len;
+        }
+        run[nrun++] = i;
     }
+    if (nrun)
+        run_norms(L, pf, wrun, run_len, run, nrun, eff);
 
     /* (start frame, index) packed in one key: no comparator state needed. */
     for (uint32_t i = 0; i < count; i++)
@@ -193,6 +234,8 @@ fail:
     free(eff);
     free(fill);
     free(keys);
+    free(wrun);
+    free(run);
     mw_bspline_destroy(&b);
     if (err != MW_OK)
         mw_layout_free(L);
