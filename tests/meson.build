@@ -21,6 +21,7 @@ unit_tests = {
   'truncation' : 'robustness',
   'dsp' : 'dsp',
   'dense' : 'robustness',
+  'long' : 'robustness',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
@@ -30,9 +31,10 @@ foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
   # test_dense takes seconds (about 20 s under the sanitizers), test_layout
-  # about 4 s; a quadratic setup step takes minutes there and hits its timeout.
+  # and test_long about 4 s; a quadratic step takes minutes there and hits
+  # its timeout.
   test(name, exe, suite : suite, env : test_env,
-    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60}.get(name, 300),
+    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 30}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 

@@ -243,6 +243,24 @@ void mw_dec_segments_drop(mw_decoder *d)
     d->nsegs = 0;
 }
 
+/* Releases the nodes with freed_below <= se < below. Those below
+ * freed_below went at an earlier call or were never stored (nodes.c drops
+ * them), so the cost is that of the nodes released, not of the segment. */
+static void release_below(mw_decoder *d, dseg *g, uint32_t below)
+{
+    const mw_layout *L = g->L;
+    uint32_t lo = 0, hi = L->count;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (L->nodes[L->by_end[mid]].se < g->freed_below)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    for (uint32_t k = lo; k < L->count && L->nodes[L->by_end[k]].se < below; k++)
+        node_release(d, g, L->by_end[k]);
+}
+
 void mw_dec_release(mw_decoder *d)
 {
     size_t keep = 0;
@@ -257,9 +275,7 @@ void mw_dec_release(mw_decoder *d)
             if (d->h.prefilter != MW_PREFILTER_POSITION && g->acc_pos < below)
                 below = g->acc_pos;
             if (below > g->freed_below) {
-                for (uint32_t k = 0; k < g->L->count; k++)
-                    if (g->L->nodes[k].se < below)
-                        node_release(d, g, k);
+                release_below(d, g, below);
                 g->freed_below = below;
             }
         }

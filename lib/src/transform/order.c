@@ -94,6 +94,7 @@ void mw_layout_free(mw_layout *L)
     free(L->frame_start);
     free(L->terms);
     free(L->by_start);
+    free(L->by_end);
     free(L->prev0);
     memset(L, 0, sizeof(*L));
 }
@@ -126,9 +127,10 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
     L->norm = malloc(m * sizeof(*L->norm));
     L->frame_start = calloc((size_t)n + 1, sizeof(*L->frame_start));
     L->by_start = malloc(m * sizeof(*L->by_start));
+    L->by_end = malloc(m * sizeof(*L->by_end));
     L->prev0 = malloc(m * sizeof(*L->prev0));
     if (!rows || !w || !eff || !fill || !keys || !wrun || !run || !L->nodes || !L->norm ||
-        !L->frame_start || !L->by_start || !L->prev0)
+        !L->frame_start || !L->by_start || !L->by_end || !L->prev0)
         goto fail;
     L->n = n;
     L->J = J;
@@ -215,12 +217,17 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
     if (nrun)
         run_norms(L, pf, wrun, run_len, run, nrun, eff);
 
-    /* (start frame, index) packed in one key: no comparator state needed. */
+    /* (frame, index) packed in one key: no comparator state needed. */
     for (uint32_t i = 0; i < count; i++)
         keys[i] = (uint64_t)L->nodes[i].s << 32 | i;
     qsort(keys, count, sizeof(*keys), cmp_u64);
     for (uint32_t i = 0; i < count; i++)
         L->by_start[i] = (uint32_t)keys[i];
+    for (uint32_t i = 0; i < count; i++)
+        keys[i] = (uint64_t)L->nodes[i].se << 32 | i;
+    qsort(keys, count, sizeof(*keys), cmp_u64);
+    for (uint32_t i = 0; i < count; i++)
+        L->by_end[i] = (uint32_t)keys[i];
     uint32_t last0 = MW_NO_NODE;
     for (uint32_t i = 0; i < count; i++) {
         L->prev0[i] = last0;

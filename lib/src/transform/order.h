@@ -36,6 +36,7 @@ typedef struct mw_layout {
     mw_term *terms;      /* per frame, the nodes whose sample weight is nonzero,
                             in row order, so every decode sums alike */
     uint32_t *by_start;  /* node indices sorted by s (ties by index) */
+    uint32_t *by_end;    /* node indices sorted by se (ties by index) */
     uint32_t *prev0;     /* per node: the last level-0 node before it in
                             transmission order, MW_NO_NODE if none */
 } mw_layout;
