@@ -12,42 +12,45 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
-/* The decoder sums a frame in blocks of this many vertices (MW_DSP_BLOCK in
- * lib/src/dsp/dsp.h), so a frame of 4 vertices costs as much as one of 256. */
-#define SYNTH_BLOCK 256
+/* Bounds on the work per input, as dav1d's fuzzers bound the frame size.
+ * A stream may have at most MAX_VERTICES vertices, so that a frame is one
+ * of the decoder's 256-vertex synthesis blocks (MW_DSP_BLOCK in
+ * lib/src/dsp/dsp.h) and a node's values a few kB; every seed has at
+ * most 100. Packets of a segment longer than MAX_SEGMENT frames are not
+ * sent, as dav1d skips frames over its size limit: the rest of the input
+ * still decodes, and the layout of the longest segments is
+ * tests/test_layout.c's. At most FRAME_BUDGET frames are pulled (all of
+ * every seed's but v2-steps', whose 400 frames are the same path). */
+#define MAX_VERTICES 256
+#define MAX_SEGMENT 1024
+#define FRAME_BUDGET 150
 
-/* Takes frames while the decoder has them and the budget lasts; a frame
- * costs its vertices rounded up to whole blocks. */
-static void pull_frames(mw_decoder *dec, mw_frame_mode mode, float *frame, int64_t *budget)
+/* Takes frames while the decoder has them and the budget lasts. */
+static void pull_frames(mw_decoder *dec, mw_frame_mode mode, float *frame, int *budget)
 {
-    mw_stream_info info;
     uint64_t f;
-    while (mw_decoder_get_info(dec, &info) == MW_OK && *budget > 0 &&
-           mw_decoder_get_frame(dec, mode, frame, &f) == MW_OK)
-        *budget -= ((int64_t)info.num_vertices + SYNTH_BLOCK - 1) / SYNTH_BLOCK * SYNTH_BLOCK;
+    while (*budget > 0 && mw_decoder_get_frame(dec, mode, frame, &f) == MW_OK)
+        --*budget;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     mw_decoder_settings s;
     mw_decoder_default_settings(&s);
-    /* Bounds on the work per input, as dav1d's fuzzers bound the frame
-     * size: a small mesh, little coefficient memory, and a budget of
-     * synthesised vertex positions (frames times whole blocks) below. The
-     * triangle limit stays high: topology setup is a path of its own, and
-     * at 2^17 triangles a step worse than n log n shows as a timeout. */
-    s.max_vertices = 1u << 12;
+    /* The triangle limit stays high: topology setup is a path of its own,
+     * and at 2^17 triangles a step worse than n log n shows as a timeout. */
+    s.max_vertices = MAX_VERTICES;
     s.max_triangles = 1u << 17;
     s.max_memory = 8u << 20;
     mw_decoder *dec;
     if (mw_decoder_open(&dec, &s) < 0)
         return 0;
-    float *frame = NULL;
-    uint32_t frame_vertices = 0;
-    /* Vertex positions the target may pull, counted in whole blocks: 150
-     * frames of up to 256 vertices (all of every seed but v2-steps, whose
-     * 400 frames of 19 vertices are the same path), 10 frames of 4096. */
-    int64_t budget = 150 * SYNTH_BLOCK;
+    float *frame = malloc((size_t)MAX_VERTICES * 3 * sizeof(float));
+    if (!frame) {
+        mw_decoder_close(&dec);
+        return 0;
+    }
+    int budget = FRAME_BUDGET;
     size_t pos = 0;
     while (pos < size) {
         const uint8_t *payload;
@@ -73,21 +76,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             continue;
         }
         pos += used;
+        mw_packet_info pi;
+        if (mw_packet_probe(payload, n, &pi) == MW_OK && pi.segment_frames > MAX_SEGMENT)
+            continue;
         mw_decoder_send_packet(dec, payload, n);
-        /* A different header starts a new stream, which may have more
-         * vertices: the frame buffer follows the stream's size. */
-        mw_stream_info info;
-        if (mw_decoder_get_info(dec, &info) == MW_OK && info.num_vertices > frame_vertices) {
-            free(frame);
-            frame = malloc((size_t)info.num_vertices * 3 * sizeof(float));
-            frame_vertices = frame ? info.num_vertices : 0;
-        }
-        if (frame)
-            pull_frames(dec, MW_FRAME_COMPLETE, frame, &budget);
+        pull_frames(dec, MW_FRAME_COMPLETE, frame, &budget);
     }
     mw_decoder_end(dec);
-    if (frame)
-        pull_frames(dec, MW_FRAME_BEST_EFFORT, frame, &budget);
+    pull_frames(dec, MW_FRAME_BEST_EFFORT, frame, &budget);
     free(frame);
     mw_decoder_close(&dec);
     return 0;
