@@ -34,7 +34,7 @@ foreach name, suite : unit_tests
   # and test_long about 4 s; a quadratic step takes minutes there and hits
   # its timeout.
   test(name, exe, suite : suite, env : test_env,
-    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 30}.get(name, 300),
+    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 60}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 

@@ -1,9 +1,9 @@
 /*
- * Cost of long segments: one triangle over a dozen segments of the longest
- * length the format allows, 786k frames in all. Releasing nodes as output
+ * Cost of long segments: one triangle over 16 segments of the longest
+ * length the format allows, 1M frames in all. Releasing nodes as output
  * passes them must cost what is released, not every node of the segment
  * at every frame: that costs frames x nodes, about 5 s per segment, and
- * the whole then hits the meson timeout (30 s), where it takes about 3 s.
+ * the whole then hits the meson timeout (60 s), where it takes about 4 s.
  * Every frame must still decode within the encoder's target.
  */
 #include <math.h>
@@ -14,7 +14,7 @@
 #include "check.h"
 #include "codec_util.h"
 
-#define SEGMENTS 12
+#define SEGMENTS 16
 
 static int make_triangle(mw_anim *a, uint32_t frames)
 {
