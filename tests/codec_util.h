@@ -160,4 +160,24 @@ static inline mw_metrics compare_frames(const mw_anim *ref, const float *test)
     return m;
 }
 
+/* Decodes every packet in wait mode into the animation's frame count and
+ * compares the frames with a; *nframes gets the frames returned, *m the
+ * comparison when they are all there. Returns the first send error, 0, or
+ * -100 when out of memory. */
+static inline int decode_compare(const pktlist *l, const mw_anim *a, uint64_t *nframes,
+                                 mw_metrics *m)
+{
+    memset(m, 0, sizeof(*m));
+    *nframes = 0;
+    float *out = calloc((size_t)a->num_vertices * 3 * a->num_frames, sizeof(float));
+    if (!out)
+        return -100;
+    int err = decode_packets(l, l->n, MW_FRAME_COMPLETE, out, a->num_frames, a->num_vertices,
+                             nframes);
+    if (*nframes == a->num_frames)
+        *m = compare_frames(a, out);
+    free(out);
+    return err;
+}
+
 #endif

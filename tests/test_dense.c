@@ -71,14 +71,12 @@ int main(void)
     mw_decoder_close(&dec);
 
     /* Every frame decodes, within the encoder's error target. */
-    float *out = calloc((size_t)a.num_vertices * 3 * FRAMES, sizeof(float));
     uint64_t nframes = 0;
-    CHECK(decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, out, FRAMES, a.num_vertices, &nframes) == 0);
+    mw_metrics m;
+    CHECK(decode_compare(&pk, &a, &nframes, &m) == 0);
     CHECKF(nframes == FRAMES, "%llu frames", (unsigned long long)nframes);
-    mw_metrics m = compare_frames(&a, out);
     CHECKF(m.rmse_diag < 2 * s.rmse, "rmse/diag %g", m.rmse_diag);
 
-    free(out);
     pktlist_free(&pk);
     mw_anim_free(&a);
     return check_done();

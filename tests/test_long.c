@@ -53,17 +53,11 @@ int main(void)
     int err = encode_anim(&s, &a, &pk);
     CHECKF(err == 0, "encode: %s", mw_strerror(err));
 
-    float *out = calloc((size_t)a.num_vertices * 3 * frames, sizeof(float));
-    CHECK(out != NULL);
     uint64_t nframes = 0;
-    CHECK(out && decode_packets(&pk, pk.n, MW_FRAME_COMPLETE, out, frames, a.num_vertices,
-                                &nframes) == 0);
+    mw_metrics m;
+    CHECK(decode_compare(&pk, &a, &nframes, &m) == 0);
     CHECKF(nframes == frames, "%llu frames", (unsigned long long)nframes);
-    if (out && nframes == frames) {
-        mw_metrics m = compare_frames(&a, out);
-        CHECKF(m.rmse_diag < 2 * s.rmse, "rmse/diag %g", m.rmse_diag);
-    }
-    free(out);
+    CHECKF(m.rmse_diag < 2 * s.rmse, "rmse/diag %g", m.rmse_diag);
     pktlist_free(&pk);
     mw_anim_free(&a);
     return check_done();
