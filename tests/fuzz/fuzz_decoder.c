@@ -17,9 +17,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
  * of the decoder's 256-vertex synthesis blocks (MW_DSP_BLOCK in
  * lib/src/dsp/dsp.h) and a node's values a few kB; every seed has at
  * most 100. Packets of a segment longer than MAX_SEGMENT frames are not
- * sent, as dav1d skips frames over its size limit: the rest of the input
- * still decodes, and the layout of the longest segments is
- * tests/test_layout.c's. At most FRAME_BUDGET frames are pulled (all of
+ * sent, as dav1d's fuzzers go on past frames over their size limit: the
+ * rest of the input still decodes, and the layout of the longest segments
+ * is tests/test_layout.c's. At most FRAME_BUDGET frames are pulled (all of
  * every seed's but v2-steps', whose 400 frames are the same path). */
 #define MAX_VERTICES 256
 #define MAX_SEGMENT 1024
