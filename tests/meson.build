@@ -31,8 +31,8 @@ foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
   # test_dense takes seconds (about 20 s under the sanitizers), test_layout
-  # and test_long about 4 s; a quadratic step takes minutes there and hits
-  # its timeout.
+  # and test_long about 4 s (16 s and 32 s); a quadratic step takes minutes
+  # there and hits its timeout.
   test(name, exe, suite : suite, env : test_env,
     timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 60}.get(name, 300),
     workdir : meson.current_build_dir())
