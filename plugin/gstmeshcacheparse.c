@@ -612,6 +612,7 @@ gst_mesh_cache_parse_configure (GstMeshCacheParse * self)
 
   caps = gst_mesh_raw_caps_new (self->num_vertices, self->topo_triangles,
       self->fps_n, self->fps_d);
+  gst_mesh_announce_video_stream (GST_BASE_PARSE_SRC_PAD (self));
   ok = gst_pad_set_caps (GST_BASE_PARSE_SRC_PAD (self), caps);
   gst_caps_unref (caps);
   if (!ok) {

@@ -405,3 +405,40 @@ gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n)
   *counter += n;
   GST_OBJECT_UNLOCK (object);
 }
+
+void
+gst_mesh_announce_video_stream (GstPad * srcpad)
+{
+  GstEvent *start, *out;
+  GstStream *stream = NULL;
+  GstStreamCollection *streams;
+  const gchar *stream_id;
+  GstStreamFlags flags;
+  guint group_id;
+
+  start = gst_pad_get_sticky_event (srcpad, GST_EVENT_STREAM_START, 0);
+  if (start == NULL)
+    return;
+  gst_event_parse_stream (start, &stream);
+  if (stream != NULL
+      && gst_stream_get_stream_type (stream) != GST_STREAM_TYPE_UNKNOWN) {
+    gst_object_unref (stream);
+    gst_event_unref (start);
+    return;
+  }
+  gst_clear_object (&stream);
+  gst_event_parse_stream_start (start, &stream_id);
+  gst_event_parse_stream_flags (start, &flags);
+  out = gst_event_new_stream_start (stream_id);
+  gst_event_set_stream_flags (out, flags);
+  if (gst_event_parse_group_id (start, &group_id))
+    gst_event_set_group_id (out, group_id);
+  stream = gst_stream_new (stream_id, NULL, GST_STREAM_TYPE_VIDEO, flags);
+  gst_event_set_stream (out, stream);
+  streams = gst_stream_collection_new (NULL);
+  gst_stream_collection_add_stream (streams, stream);
+  gst_event_unref (start);
+  gst_pad_push_event (srcpad, out);
+  gst_pad_push_event (srcpad, gst_event_new_stream_collection (streams));
+  gst_object_unref (streams);
+}

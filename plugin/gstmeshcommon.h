@@ -90,6 +90,15 @@ gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
  * segment), and refusing says so instead of an EOS with no frame. */
 gboolean gst_mesh_refuse_reverse_seek (GstObject * parser, GstEvent * event);
 
+/* Before a parser's first caps on srcpad: when the stream-start there has
+ * no stream or one of unknown type, pushes it again with a stream of type
+ * VIDEO, and a stream collection of that stream. decodebin3 (and so
+ * playbin3) exposes only the audio, video and text streams it selects, and
+ * parsebin types a stream from its caps' name: model/ would be unknown,
+ * never selected. Meshes are meant to be seen, through meshrender, so the
+ * parsers announce them as video, as a demuxer announces its streams. */
+void gst_mesh_announce_video_stream (GstPad * srcpad);
+
 /* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
  * bits of its CRC-32. */
 guint32 gst_meshwave_header_ident (GstBuffer * header);

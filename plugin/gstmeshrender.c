@@ -68,9 +68,10 @@
  * `gst-play-1.0 cow.mwv` and `playbin` play a stream with the default view,
  * and any real video decoder for raw meshes would be preferred. A
  * hand-written `decodebin ! meshrender` keeps the meshes by asking for
- * them: `decodebin caps=model/x-raw-mesh`. playbin3 does not play them:
- * its parsebin gives each stream the type its caps name, unknown for
- * `model/...`, and playbin3 links only audio, video and text streams.
+ * them: `decodebin caps=model/x-raw-mesh`. playbin3 links only audio,
+ * video and text streams, so the parsers announce theirs as video, and
+ * its decodebin3 plugs one decoder per stream: meshrender for raw meshes,
+ * meshwavevideodec (meshwavedec ! meshrender in a bin) for meshwave.
  *
  * ## Properties
  * - `width`, `height` (1 to 16384, default 640 and 480): the output size

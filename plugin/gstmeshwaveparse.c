@@ -49,8 +49,8 @@
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin ! videoconvert ! \
  *     autovideosink
- * ]| Lets decodebin find meshwaveparse, meshwavedec and meshrender through
- * the typefinder.
+ * ]| Lets decodebin find meshwaveparse and meshwavevideodec (meshwavedec !
+ * meshrender) through the typefinder.
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin caps=model/x-raw-mesh ! \
  *     meshrender wireframe=true ! videoconvert ! autovideosink
@@ -246,6 +246,7 @@ take_header (GstMeshwaveParse * self, const guint8 * payload, gsize size)
   GST_DEBUG_OBJECT (self, "header: %" GST_PTR_FORMAT ", %" G_GUINT64_FORMAT
       " frames, segments of %u", (gpointer) caps, self->total_frames,
       self->segment_frames);
+  gst_mesh_announce_video_stream (GST_BASE_PARSE_SRC_PAD (self));
   if (!gst_pad_set_caps (GST_BASE_PARSE_SRC_PAD (self), caps)) {
     gst_caps_unref (caps);
     return GST_FLOW_NOT_NEGOTIATED;

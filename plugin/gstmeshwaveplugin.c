@@ -30,6 +30,9 @@ plugin_init (GstPlugin * plugin)
 #endif
 #ifdef HAVE_MESHRENDER
   ok |= GST_ELEMENT_REGISTER (meshrender, plugin);
+#ifdef HAVE_MESHWAVE_CODEC_ELEMENTS
+  ok |= GST_ELEMENT_REGISTER (meshwavevideodec, plugin);
+#endif
 #endif
 
   return ok;

@@ -35,6 +35,9 @@ if have_plugin
   have_renderer = osmesa_dep.found() and gstvideo_dep.found()
   if have_renderer
     plugin_sources += files('gstmeshrender.c')
+    if get_option('codec_elements')
+      plugin_sources += files('gstmeshwavevideodec.c')
+    endif
     plugin_c_args += ['-DHAVE_MESHRENDER']
     plugin_deps += [osmesa_dep, gstvideo_dep, libm]
   endif

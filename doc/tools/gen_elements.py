@@ -22,6 +22,7 @@ ELEMENTS = [
     ("rtpmeshwavepay", "gstrtpmeshwavepay.c"),
     ("rtpmeshwavedepay", "gstrtpmeshwavedepay.c"),
     ("meshrender", "gstmeshrender.c"),
+    ("meshwavevideodec", "gstmeshwavevideodec.c"),
 ]
 
 

@@ -1,6 +1,6 @@
 #!/bin/sh
 # Stock GStreamer tools on meshwave files, as a new user runs them:
-# gst-discoverer-1.0 and gst-play-1.0, playbin, uridecodebin and
+# gst-discoverer-1.0 and gst-play-1.0, playbin, playbin3, uridecodebin and
 # decodebin without caps, on a .mwv and on a .pc2 (and an .mdd) with NAME.obj
 # beside it; a point cache without one warns; a .mwv written through a tee
 # is valid. Video goes to fakesink.
@@ -86,6 +86,11 @@ for file in clip.mwv cache/cow.pc2; do
   uri="file://$work/$file"
   launch playbin uri="$uri" video-sink=fakesink audio-sink=fakesink \
     && echo "ok: playbin $file"
+  # decodebin3 plugs one decoder and fakesink takes anything: the converter
+  # to I420 makes sure that video, not meshes, reaches the sink.
+  launch playbin3 uri="$uri" \
+    video-sink="videoconvert ! video/x-raw,format=I420 ! fakesink" \
+    audio-sink=fakesink && echo "ok: playbin3 $file"
   launch uridecodebin uri="$uri" ! videoconvert ! fakesink \
     && echo "ok: uridecodebin $file"
   launch filesrc location="$file" ! decodebin ! videoconvert ! fakesink \
