@@ -18,16 +18,19 @@
  *   event, a corrupt packet) it does not stall: frames that can no longer
  *   complete, because later frames or a later segment are already arriving,
  *   are pushed as they are (missing coefficients count as zero).
- * * `play` keeps the display rate. In a live pipeline an output thread of
- *   its own pushes every frame on time against the pipeline clock (at its
- *   running time plus the latency), rebuilt from whatever has arrived: a
- *   frame whose packets are all there goes out at once, the others at the
- *   last moment, coarse but on time. When nothing at all is known of a frame
- *   of a live stream yet, the previous frame is repeated. The latency it
- *   adds is one frame, and its maximum is unbounded: packets wait inside
- *   as long as the delay takes. In a non-live
- *   pipeline `play` behaves like `wait`, except that at EOS every remaining
- *   frame is pushed best effort.
+ * * `play` keeps the display rate. An output thread of its own pushes
+ *   every frame on time against the pipeline clock (at its running time,
+ *   plus the latency in a live pipeline), rebuilt from whatever has
+ *   arrived: a frame whose packets are all there goes out at once, the
+ *   others at the last moment, coarse but on time, and the frames after
+ *   them sharpen as their packets arrive. When nothing at all is known of a
+ *   frame of a live stream yet, the previous frame is repeated. Live, the
+ *   latency it adds is one frame, and its maximum is unbounded: packets wait
+ *   inside as long as the delay takes. Not live (a file, progressive HTTP
+ *   over a slow link), the pipeline prerolls on the first complete frame,
+ *   the decoder holds at most two seconds of complete frames ahead of the
+ *   display before it stops taking input, and at EOS every frame left is
+ *   pushed at once, best effort.
  *
  * Damaged input never stops the decoder: a corrupt packet is dropped with a
  * warning and the frames it belonged to come out coarser; a stream in
@@ -146,14 +149,15 @@ struct _GstMeshwaveDec
   gint max_errors;
 
   /* Everything below is under lock. The sink's streaming thread feeds the
-   * decoder; frames leave from it too, or, in play mode on a live
-   * pipeline, from a task on the source pad. */
+   * decoder; frames leave from it too, or, in play mode, from a task on
+   * the source pad. */
   GMutex lock;
   GCond cond;
   mw_decoder *dec;
   GstMeshwaveDecStrategy mode;  /* latched when a stream starts */
   gboolean started;
-  gboolean use_task;            /* play mode in a live pipeline */
+  gboolean use_task;            /* play mode: frames leave on a task */
+  gboolean live;                /* upstream is live */
 
   GstBuffer *header;            /* the last header payload */
   gboolean have_header;
@@ -181,7 +185,7 @@ struct _GstMeshwaveDec
   guint errors_in_a_row;        /* packets dropped since the last good one */
   GstBuffer *last_out;          /* the frame pushed last, to repeat */
 
-  /* play mode, live: the output task */
+  /* play mode: the output task */
   gboolean flushing;
   gboolean playing;
   GstClockID clock_id;
@@ -556,7 +560,19 @@ push_frames (GstMeshwaveDec * self, GQueue * events, GQueue * frames)
   return ret;
 }
 
-/* ---- the output task (play mode, live) ---- */
+/* ---- the output task (play mode) ---- */
+
+/* Non-live play: the complete frames the decoder may hold ahead of the
+ * display, two seconds' worth, before the streaming thread waits. A live
+ * source cannot be held back, and a slow one never gets this far ahead. */
+static gboolean
+too_far_ahead_locked (GstMeshwaveDec * self)
+{
+  guint64 ahead = 2 * (guint64) self->fps_n / (guint64) self->fps_d + 1;
+
+  return !self->live && !self->flushing && self->dec && self->next_known
+      && mw_decoder_frames_complete (self->dec) > self->next_frame + ahead;
+}
 
 static void
 gst_meshwave_dec_task (GstPad * pad)
@@ -580,7 +596,10 @@ gst_meshwave_dec_task (GstPad * pad)
       send_eos = TRUE;
       break;
     }
-    if (!self->have_header || !self->next_known || !self->playing) {
+    /* A live sink waits for PLAYING; a non-live one prerolls on the
+     * complete frames first. */
+    if (!self->have_header || !self->next_known
+        || (self->live && !self->playing)) {
       g_cond_wait (&self->cond, &self->lock);
       continue;
     }
@@ -590,6 +609,19 @@ gst_meshwave_dec_task (GstPad * pad)
         && self->next_frame >= mw_decoder_frames_known (self->dec)) {
       send_eos = TRUE;
       break;
+    }
+    if (self->eos && !self->live) {
+      /* A file that ended: what will never complete goes out now, as it
+       * does in wait mode after a loss. */
+      err = take_frame_locked (self, MW_FRAME_BEST_EFFORT, &buf);
+      if (err == MW_OK)
+        break;
+      send_eos = TRUE;
+      break;
+    }
+    if (!self->playing) {
+      g_cond_wait (&self->cond, &self->lock);
+      continue;
     }
 
     pts = frame_pts (self, self->next_frame);
@@ -673,6 +705,8 @@ gst_meshwave_dec_task (GstPad * pad)
   }
   if (buf && !drop && clipped (self, buf))
     drop = TRUE;
+  if (buf)
+    g_cond_broadcast (&self->cond);    /* a streaming thread held back */
   take_pending_events_locked (self, &events);
   g_mutex_unlock (&self->lock);
 
@@ -736,7 +770,8 @@ start_stream (GstMeshwaveDec * self)
 
   g_mutex_lock (&self->lock);
   self->mode = mode;
-  self->use_task = mode == GST_MESHWAVE_DEC_STRATEGY_PLAY && live;
+  self->use_task = mode == GST_MESHWAVE_DEC_STRATEGY_PLAY;
+  self->live = live;
   self->upstream_latency = GST_CLOCK_TIME_IS_VALID (min) ? min : 0;
   self->started = TRUE;
   g_mutex_unlock (&self->lock);
@@ -869,6 +904,11 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
   use_task = self->use_task;
   if (use_task) {
     wake_locked (self);
+    /* The task holds the frames now: this thread must not run away from
+     * the display with a whole file. */
+    if (gst_pad_get_task_state (self->srcpad) == GST_TASK_STARTED)
+      while (too_far_ahead_locked (self))
+        g_cond_wait (&self->cond, &self->lock);
     ret = self->task_ret;
     if (ret == GST_FLOW_NOT_LINKED)
       ret = GST_FLOW_OK;

@@ -431,11 +431,28 @@ GST_START_TEST (test_truncated_wait_and_play)
   gst_harness_set_live (h, FALSE);
   for (i = 0; i < half; i++)
     gst_harness_push (h, test_stream_buffer (&ts, i, FALSE));
-  next = 0;
-  pull_frames (h, &ts, &next, ref_p, ref_wait);
-  fail_unless_equals_int (next, ref_wait);
+  /* The complete frames leave from the task at once; the clock is never
+   * advanced, so the others wait for their time, or for EOS. */
+  for (next = 0; next < ref_wait; next++) {
+    GstBuffer *buf = gst_harness_pull (h);
+
+    fail_unless (buf != NULL);
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (buf), next);
+    fail_unless (buffer_equals_floats (buf, ref_p + (gsize) next * ts.nv * 3,
+            ts.nv), "frame %u", next);
+    gst_buffer_unref (buf);
+  }
   gst_harness_push_event (h, gst_event_new_eos ());
-  pull_frames (h, &ts, &next, ref_p, ref_play);
+  /* Then, from the task too, every frame left. */
+  for (; next < ref_play; next++) {
+    GstBuffer *buf = gst_harness_pull (h);
+
+    fail_unless (buf != NULL, "frame %u missing after EOS", next);
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (buf), next);
+    fail_unless (buffer_equals_floats (buf, ref_p + (gsize) next * ts.nv * 3,
+            ts.nv), "frame %u", next);
+    gst_buffer_unref (buf);
+  }
   play_frames = next;
   fail_unless_equals_int (play_frames, 50);
   gst_harness_teardown (h);
@@ -497,6 +514,53 @@ GST_START_TEST (test_play_live_clock)
       gst_event_unref (ev);
     }
     fail_unless (eos);
+  }
+  g_free (ref);
+  gst_harness_teardown (h);
+  test_stream_clear (&ts);
+}
+
+GST_END_TEST;
+
+/* Play in a non-live pipeline (a file over a slow link): frames still go
+ * out on the clock, best effort from what has arrived, and sharpen as the
+ * rest arrives. */
+GST_START_TEST (test_play_clock_not_live)
+{
+  TestStream ts;
+  GstHarness *h;
+  GstBuffer *buf;
+  guint i, f;
+  gfloat *ref;
+  guint count;
+
+  test_stream_encode (&ts, 20, 0, MW_ORDER_TIME, 300, 20);
+  count = reference_decode (&ts, ts.packets->len, FALSE, &ref);
+  fail_unless_equals_int (count, 20);
+  h = dec_harness (&ts, "strategy=play", FALSE);
+  gst_harness_use_testclock (h);
+  gst_harness_set_live (h, FALSE);
+  /* The header and the first NODES packet only. */
+  gst_harness_push (h, test_stream_buffer (&ts, 0, FALSE));
+  gst_harness_push (h, test_stream_buffer (&ts, 1, FALSE));
+  for (f = 0; f < 5; f++) {
+    fail_unless (gst_harness_wait_for_clock_id_waits (h, 1, 10),
+        "frame %u is not waited for on the clock", f);
+    if (gst_harness_buffers_in_queue (h) == 0)
+      fail_unless (gst_harness_crank_single_clock_wait (h));
+    buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (buf), f);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), f * FRAME_NS);
+    gst_buffer_unref (buf);
+  }
+  for (i = 2; i < ts.packets->len; i++)
+    gst_harness_push (h, test_stream_buffer (&ts, i, FALSE));
+  for (f = 5; f < 20; f++) {
+    buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (buf), f);
+    fail_unless (buffer_equals_floats (buf, ref + (gsize) f * ts.nv * 3,
+            ts.nv), "frame %u", f);
+    gst_buffer_unref (buf);
   }
   g_free (ref);
   gst_harness_teardown (h);
@@ -606,6 +670,7 @@ meshwavedec_suite (void)
   tcase_add_test (tc, test_no_header);
   tcase_add_test (tc, test_truncated_wait_and_play);
   tcase_add_test (tc, test_play_live_clock);
+  tcase_add_test (tc, test_play_clock_not_live);
   tcase_add_test (tc, test_flush_and_key);
   tcase_add_test (tc, test_timestamp_offset);
   return s;
