@@ -22,7 +22,9 @@
  * announce, with finite, non-decreasing times. The parser is at rank
  * primary, so decodebin and gst-play-1.0 play a point cache.
  * A seek with a negative rate is refused (reverse playback is not
- * supported).
+ * supported). Every frame is a sync point: a KEY_UNIT seek starts the
+ * segment at the start of the frame that holds the target (SNAP_AFTER: the
+ * next frame, SNAP_NEAREST: the nearer).
  * #GstMeshCacheParse:format forces one. The frame rate comes from the MDD
  * sample times when they are uniform, else from #GstMeshCacheParse:framerate;
  * PC2 files do not record one. Timestamps are frame number times frame
@@ -870,8 +872,12 @@ gst_mesh_cache_parse_sink_event (GstBaseParse * parse, GstEvent * event)
 static gboolean
 gst_mesh_cache_parse_src_event (GstBaseParse * parse, GstEvent * event)
 {
+  GstMeshCacheParse *self = GST_MESH_CACHE_PARSE (parse);
+
   if (gst_mesh_refuse_reverse_seek (GST_OBJECT (parse), event))
     return FALSE;
+  /* Every frame is a sync point: KEY_UNIT starts the segment at one. */
+  event = gst_mesh_snap_seek (event, self->fps_n, self->fps_d, 1);
   return GST_BASE_PARSE_CLASS (gst_mesh_cache_parse_parent_class)->src_event
       (parse, event);
 }

@@ -442,3 +442,52 @@ gst_mesh_announce_video_stream (GstPad * srcpad)
   gst_pad_push_event (srcpad, gst_event_new_stream_collection (streams));
   gst_object_unref (streams);
 }
+
+/* Frame f as a position in format (TIME or DEFAULT). */
+static gint64
+frame_position (GstFormat format, gint fps_n, gint fps_d, guint64 f)
+{
+  return format == GST_FORMAT_TIME ?
+      (gint64) gst_mesh_frame_time (fps_n, fps_d, f) : (gint64) f;
+}
+
+GstEvent *
+gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
+    guint64 unit_frames)
+{
+  gdouble rate;
+  GstFormat format;
+  GstSeekFlags flags;
+  GstSeekType start_type, stop_type;
+  gint64 start, stop, before, after;
+  guint64 frame, key;
+  GstEvent *seek;
+
+  if (GST_EVENT_TYPE (event) != GST_EVENT_SEEK || fps_n <= 0 || fps_d <= 0
+      || unit_frames == 0)
+    return event;
+  gst_event_parse_seek (event, &rate, &format, &flags, &start_type, &start,
+      &stop_type, &stop);
+  if (!(flags & GST_SEEK_FLAG_KEY_UNIT) || start_type != GST_SEEK_TYPE_SET
+      || start < 0 || (format != GST_FORMAT_TIME
+          && format != GST_FORMAT_DEFAULT))
+    return event;
+  frame = format == GST_FORMAT_TIME ? gst_util_uint64_scale (start, fps_n,
+      (guint64) fps_d * GST_SECOND) : (guint64) start;
+  key = frame / unit_frames * unit_frames;
+  before = frame_position (format, fps_n, fps_d, key);
+  after = before == start ? before :
+      frame_position (format, fps_n, fps_d, key + unit_frames);
+  if ((flags & GST_SEEK_FLAG_SNAP_NEAREST) == GST_SEEK_FLAG_SNAP_NEAREST)
+    start = start - before <= after - start ? before : after;
+  else if (flags & GST_SEEK_FLAG_SNAP_AFTER)
+    start = after;
+  else
+    start = before;
+  flags &= ~(GST_SEEK_FLAG_KEY_UNIT | GST_SEEK_FLAG_SNAP_NEAREST);
+  seek = gst_event_new_seek (rate, format, flags | GST_SEEK_FLAG_ACCURATE,
+      start_type, start, stop_type, stop);
+  gst_event_set_seqnum (seek, gst_event_get_seqnum (event));
+  gst_event_unref (event);
+  return seek;
+}

@@ -99,6 +99,14 @@ gboolean gst_mesh_refuse_reverse_seek (GstObject * parser, GstEvent * event);
  * parsers announce them as video, as a demuxer announces its streams. */
 void gst_mesh_announce_video_stream (GstPad * srcpad);
 
+/* event itself, or, for a KEY_UNIT seek in TIME or DEFAULT format, a
+ * copy (event unreffed) whose start is the sync point before it (or after
+ * it with SNAP_AFTER, the nearest with SNAP_NEAREST; GstSeekFlags), the
+ * stream having one every unit_frames frames at fps_n / fps_d, and which is
+ * ACCURATE, so that the segment starts there. */
+GstEvent *gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
+    guint64 unit_frames);
+
 /* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
  * bits of its CRC-32. */
 guint32 gst_meshwave_header_ident (GstBuffer * header);

@@ -25,7 +25,9 @@
  * parsed, and time seeks are made accurate, so that a seek to time t starts
  * at the KEY of the segment that contains t (the header for the first
  * segment) while the segment keeps t as its start; meshwavedec drops the
- * frames before it. Because a decoder that was flushed may need it again,
+ * frames before it. A KEY_UNIT seek moves t to the start of its segment
+ * (SNAP_AFTER: of the next one, SNAP_NEAREST: the nearer), so that nothing
+ * is dropped. Because a decoder that was flushed may need it again,
  * the header is pushed again, flagged HEADER and DISCONT, before the first
  * record that follows a jump.
  *
@@ -536,8 +538,14 @@ gst_meshwave_parse_pre_push_frame (GstBaseParse * parse,
 static gboolean
 gst_meshwave_parse_src_event (GstBaseParse * parse, GstEvent * event)
 {
+  GstMeshwaveParse *self = GST_MESHWAVE_PARSE (parse);
+
   if (gst_mesh_refuse_reverse_seek (GST_OBJECT (parse), event))
     return FALSE;
+  /* KEY_UNIT: the segment starts at a segment's KEY. */
+  if (self->have_info)
+    event = gst_mesh_snap_seek (event, self->fps_n, self->fps_d,
+        self->segment_frames);
   if (GST_EVENT_TYPE (event) == GST_EVENT_SEEK) {
     gdouble rate;
     GstFormat format;

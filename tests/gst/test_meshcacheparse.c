@@ -476,6 +476,13 @@ run_seek (const gchar * via)
   seek_and_check (pipeline, sink, &c, 0, 0, 0);
   seek_and_check (pipeline, sink, &c, GST_SEEK_FLAG_ACCURATE,
       203 * 40 * GST_MSECOND, 203);
+  /* Every frame is a sync point: KEY_UNIT snaps to a frame's start. */
+  seek_and_check (pipeline, sink, &c, GST_SEEK_FLAG_KEY_UNIT,
+      6 * GST_SECOND + 20 * GST_MSECOND, 150);
+  seek_and_check (pipeline, sink, &c, GST_SEEK_FLAG_KEY_UNIT |
+      GST_SEEK_FLAG_SNAP_AFTER, 6 * GST_SECOND + 10 * GST_MSECOND, 151);
+  seek_and_check (pipeline, sink, &c, GST_SEEK_FLAG_KEY_UNIT |
+      GST_SEEK_FLAG_SNAP_NEAREST, 6 * GST_SECOND + 30 * GST_MSECOND, 151);
 
   gst_element_set_state (pipeline, GST_STATE_NULL);
   gst_object_unref (sink);

@@ -355,6 +355,7 @@ typedef struct
 {
   GMutex lock;
   GPtrArray *bufs;
+  gint64 segment_start;         /* of the last SEGMENT event */
 } Collect;
 
 static GstPadProbeReturn
@@ -369,6 +370,13 @@ collect_probe (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
   else if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info)) ==
       GST_EVENT_FLUSH_STOP)
     g_ptr_array_set_size (c->bufs, 0);
+  else if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info)) ==
+      GST_EVENT_SEGMENT) {
+    const GstSegment *seg;
+
+    gst_event_parse_segment (GST_PAD_PROBE_INFO_EVENT (info), &seg);
+    c->segment_start = (gint64) seg->start;
+  }
   g_mutex_unlock (&c->lock);
   return GST_PAD_PROBE_OK;
 }
@@ -407,7 +415,8 @@ GST_START_TEST (test_duration_and_seek)
   sink = gst_bin_get_by_name (GST_BIN (p), "sink");
   pad = gst_element_get_static_pad (sink, "sink");
   gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
-      GST_PAD_PROBE_TYPE_EVENT_FLUSH, collect_probe, &c, NULL);
+      GST_PAD_PROBE_TYPE_EVENT_FLUSH | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
+      collect_probe, &c, NULL);
   gst_object_unref (pad);
 
   fail_unless (gst_element_set_state (p, GST_STATE_PAUSED) !=
@@ -469,6 +478,34 @@ GST_START_TEST (test_duration_and_seek)
       check_parsed (g_ptr_array_index (c.bufs, i), &ts, key + i - 1, TRUE);
   }
   g_mutex_unlock (&c.lock);
+
+  /* KEY_UNIT: the segment starts at a KEY (segments of 10 frames), before
+   * the target, after it, or the nearer. */
+  {
+    const struct
+    {
+      guint target;
+      GstSeekFlags snap;
+      guint start;
+    } keys[] = {
+      {35, 0, 30}, {35, GST_SEEK_FLAG_SNAP_BEFORE, 30},
+      {35, GST_SEEK_FLAG_SNAP_AFTER, 40}, {36, GST_SEEK_FLAG_SNAP_NEAREST, 40},
+      {34, GST_SEEK_FLAG_SNAP_NEAREST, 30}, {20, GST_SEEK_FLAG_SNAP_AFTER, 20},
+    };
+
+    fail_unless (gst_element_set_state (p, GST_STATE_PAUSED) !=
+        GST_STATE_CHANGE_FAILURE);
+    for (i = 0; i < G_N_ELEMENTS (keys); i++) {
+      fail_unless (gst_element_seek_simple (p, GST_FORMAT_TIME,
+              GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_KEY_UNIT | keys[i].snap,
+              keys[i].target * FRAME_NS));
+      fail_unless_equals_int (gst_element_get_state (p, NULL, NULL,
+              30 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
+      g_mutex_lock (&c.lock);
+      fail_unless_equals_int64 (c.segment_start, keys[i].start * FRAME_NS);
+      g_mutex_unlock (&c.lock);
+    }
+  }
 
   gst_element_set_state (p, GST_STATE_NULL);
   gst_object_unref (sink);
