@@ -39,7 +39,7 @@ if [ -f "$plugin/libgstmeshwave.so" ] && gst-inspect-1.0 --gst-plugin-path="$plu
     echo "== render decoded frames offscreen (OSMesa) to $out/frames/"
     mkdir -p "$out/frames"
     GST_PLUGIN_PATH="$plugin" gst-launch-1.0 -q \
-        filesrc location="$out/decoded.pc2" ! meshcacheparse topology="$out/decoded.obj" ! \
+        filesrc location="$out/decoded.pc2" ! meshcacheparse topology-location="$out/decoded.obj" ! \
         meshrender width=320 height=240 grid=cylinder ! videoconvert ! pngenc ! \
         multifilesink location="$out/frames/frame%04d.png"
     if command -v montage >/dev/null 2>&1; then

@@ -20,7 +20,7 @@ $mw simulate cloth -o "$tmp/cloth.pc2" --frames 100
 labels=""
 for loss in 0 1 5 20; do
     p=$(python3 -c "print($loss / 100)")
-    gst-launch-1.0 -q filesrc location="$tmp/cloth.pc2" ! meshcacheparse topology="$tmp/cloth.obj" ! \
+    gst-launch-1.0 -q filesrc location="$tmp/cloth.pc2" ! meshcacheparse topology-location="$tmp/cloth.obj" ! \
         meshwaveenc segment=25 packet-size=1000 ! rtpmeshwavepay mtu=1400 ! \
         identity drop-probability="$p" ! \
         "application/x-rtp,media=application,clock-rate=90000,encoding-name=X-MESHWAVE" ! \

@@ -24,7 +24,7 @@ simulate() {
 }
 # Compress a point cache (topology from an OBJ) into a .mwv file.
 encode() {
-    run filesrc location=cloth.pc2 ! meshcacheparse topology=cloth.obj ! \
+    run filesrc location=cloth.pc2 ! meshcacheparse topology-location=cloth.obj ! \
         meshwaveenc rmse=1e-4 ! filesink location=cloth.mwv
 }
 # Decode a .mwv file back to a point cache.

@@ -24,7 +24,7 @@ best = None
 for _ in range(3):
     t = time.monotonic()
     subprocess.run(["gst-launch-1.0", "-q", "filesrc", "location=" + f, "!", "meshcacheparse",
-                    "topology=" + topo, "!", "meshrender", "width=" + w, "height=" + h, "!",
+                    "topology-location=" + topo, "!", "meshrender", "width=" + w, "height=" + h, "!",
                     "fakesink", "sync=false"], check=True)
     d = time.monotonic() - t
     best = d if best is None or d < best else best

@@ -110,7 +110,7 @@ def render_frames(cache, outdir, frames="-1", camera_from=None, topology=None, p
         write_pc2(tmp_pc2, src.vertices, [ref.frame(0)] + [src.frame(k) for k in picked])
         pipeline = [
             "gst-launch-1.0", "-q", "filesrc", "location=" + tmp_pc2, "!",
-            "meshcacheparse", "topology=" + topology, "!",
+            "meshcacheparse", "topology-location=" + topology, "!",
             "meshrender", "width=%d" % width, "height=%d" % height, "grid=cylinder",
             "camera=first-frame", "azimuth=%g" % azimuth, "elevation=%g" % elevation,
             "distance=%g" % distance] + list(extra) + [

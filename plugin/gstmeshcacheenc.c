@@ -36,7 +36,7 @@
  * gst-launch-1.0 meshtestsrc num-buffers=400 ! meshcacheenc ! filesink location=cloth.pc2
  * ]| Writes 400 frames of the cloth drape as PC2.
  * |[
- * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology=cow.obj ! \
+ * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology-location=cow.obj ! \
  *     meshcacheenc format=mdd topology-location=cow-copy.obj ! filesink location=cow.mdd
  * ]| Converts PC2 to MDD and writes the topology beside it.
  */
@@ -149,7 +149,7 @@ static const GstMeshField fields[] = {
 };
 
 G_DEFINE_TYPE (GstMeshCacheEnc, gst_mesh_cache_enc, GST_TYPE_ELEMENT)
-GST_ELEMENT_REGISTER_DEFINE (meshcacheenc, "meshcacheenc", GST_RANK_NONE,
+GST_ELEMENT_REGISTER_DEFINE (meshcacheenc, "meshcacheenc", GST_RANK_PRIMARY,
     GST_TYPE_MESH_CACHE_ENC)
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",

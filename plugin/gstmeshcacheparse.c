@@ -35,7 +35,7 @@
  *
  * ## Example launch line
  * |[
- * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology=cow.obj ! \
+ * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology-location=cow.obj ! \
  *     meshrender ! videoconvert ! autovideosink
  * ]| Plays the cow animation.
  * |[
@@ -124,9 +124,10 @@ gst_mesh_cache_parse_format_get_type (void)
 enum
 {
   PROP_0,
-  PROP_TOPOLOGY,
+  PROP_TOPOLOGY_LOCATION,
   PROP_FORMAT,
-  PROP_FRAMERATE
+  PROP_FRAMERATE,
+  PROP_TOPOLOGY
 };
 
 #define GST_TYPE_MESH_CACHE_PARSE (gst_mesh_cache_parse_get_type ())
@@ -161,6 +162,7 @@ struct _GstMeshCacheParse
 };
 
 static const GstMeshField fields[] = {
+  {PROP_TOPOLOGY_LOCATION, G_STRUCT_OFFSET (GstMeshCacheParse, topology)},
   {PROP_TOPOLOGY, G_STRUCT_OFFSET (GstMeshCacheParse, topology)},
   {PROP_FORMAT, G_STRUCT_OFFSET (GstMeshCacheParse, format)},
   {PROP_FRAMERATE, G_STRUCT_OFFSET (GstMeshCacheParse, prop_fps_n)},
@@ -312,7 +314,7 @@ gst_mesh_cache_parse_find_topology (GstMeshCacheParse * self)
   } else {
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
         ("No topology: the frames have no triangles (a point cloud)."),
-        ("set topology=NAME.obj%s%s", obj ? "; not found: " : "",
+        ("set topology-location=NAME.obj%s%s", obj ? "; not found: " : "",
             obj ? obj : ""));
   }
   g_free (obj);
@@ -906,16 +908,28 @@ gst_mesh_cache_parse_class_init (GstMeshCacheParseClass * klass)
   gobject_class->finalize = gst_mesh_cache_parse_finalize;
 
   /**
-   * GstMeshCacheParse:topology:
+   * GstMeshCacheParse:topology-location:
    *
    * An OBJ file whose faces give the triangles. Its vertex count must equal
-   * the cache's. Unset: frames without triangles.
+   * the cache's. Unset: NAME.obj beside the cache when there is one, else
+   * frames without triangles (with a warning). Named like
+   * #GstMeshCacheEnc:topology-location and filesrc's location.
    */
-  g_object_class_install_property (gobject_class, PROP_TOPOLOGY,
-      g_param_spec_string ("topology", "Topology",
+  g_object_class_install_property (gobject_class, PROP_TOPOLOGY_LOCATION,
+      g_param_spec_string ("topology-location", "Topology location",
           "OBJ file whose faces are the triangles (its vertex count must "
           "match the cache)", NULL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
+  /**
+   * GstMeshCacheParse:topology:
+   *
+   * The old name of #GstMeshCacheParse:topology-location, kept working.
+   */
+  g_object_class_install_property (gobject_class, PROP_TOPOLOGY,
+      g_param_spec_string ("topology", "Topology",
+          "Deprecated: use topology-location", NULL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | G_PARAM_DEPRECATED |
           GST_PARAM_MUTABLE_READY));
   /**
    * GstMeshCacheParse:format:

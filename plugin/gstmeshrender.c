@@ -91,10 +91,12 @@
  *   the distance at which the bounding box just fits the view.
  * - `fov` (1 to 170 degrees, default 40): vertical field of view.
  * - `wireframe` (default false): draw the triangle edges over the surface.
- * - `background` (default 0xff202428), `color` (default 0xffd8a860),
- *   `wire-color` (default 0xff101010), `grid-color` (default 0xff686c70):
- *   colours as 0xAARRGGBB, like videotestsrc's foreground-color. The
- *   background's alpha reaches the alpha channel of RGBA and BGRA.
+ * - `background-color` (default 0xff202428), `foreground-color`, the
+ *   surface (default 0xffd8a860), `wire-color` (default 0xff101010),
+ *   `grid-color` (default 0xff686c70): colours as 0xAARRGGBB, named and
+ *   written as videotestsrc's. The background's alpha reaches the alpha
+ *   channel of RGBA and BGRA. `background` and `color`, their old names,
+ *   still work.
  * - `grid` (`none`, default, `ground` or `cylinder`): guides drawn with the
  *   mesh. `ground` is a 10 by 10 grid just under the fitted bounding box,
  *   1.5 times as wide; `cylinder` is the cloth pattern's scene: that grid on
@@ -102,7 +104,7 @@
  *   from y = 0 to 0.20 m) that the cloth drapes over; the view then fits
  *   the mesh's box and the cylinder together.
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 meshtestsrc pattern=cloth num-buffers=100 ! \
  *     meshrender width=640 height=480 grid=cylinder ! videoconvert ! \
@@ -333,7 +335,9 @@ enum
   PROP_WIRE_COLOR,
   PROP_GRID,
   PROP_GRID_COLOR,
-  PROP_VIEW_BOX
+  PROP_VIEW_BOX,
+  PROP_BACKGROUND_COLOR,
+  PROP_FOREGROUND_COLOR
 };
 
 /* An axis-aligned box, as centre and half extents. */
@@ -405,6 +409,8 @@ static const GstMeshField fields[] = {
   {PROP_DISTANCE, G_STRUCT_OFFSET (GstMeshRender, props.distance)},
   {PROP_FOV, G_STRUCT_OFFSET (GstMeshRender, props.fov)},
   {PROP_WIREFRAME, G_STRUCT_OFFSET (GstMeshRender, props.wireframe)},
+  {PROP_BACKGROUND_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.background)},
+  {PROP_FOREGROUND_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.color)},
   {PROP_BACKGROUND, G_STRUCT_OFFSET (GstMeshRender, props.background)},
   {PROP_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.color)},
   {PROP_WIRE_COLOR, G_STRUCT_OFFSET (GstMeshRender, props.wire_color)},
@@ -1549,25 +1555,43 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
       g_param_spec_boolean ("wireframe", "Wireframe",
           "Draw the triangle edges over the surface", DEFAULT_WIREFRAME, rw));
   /**
-   * GstMeshRender:background:
+   * GstMeshRender:background-color:
    *
-   * Background colour as 0xAARRGGBB; the alpha goes into the alpha channel of
-   * RGBA and BGRA output.
+   * Background colour as 0xAARRGGBB (named as videotestsrc's); the alpha
+   * goes into the alpha channel of RGBA and BGRA output.
    */
-  g_object_class_install_property (gobject_class, PROP_BACKGROUND,
-      g_param_spec_uint ("background", "Background",
+  g_object_class_install_property (gobject_class, PROP_BACKGROUND_COLOR,
+      g_param_spec_uint ("background-color", "Background Color",
           "Background colour to use (big-endian ARGB)", 0, G_MAXUINT32,
           DEFAULT_BACKGROUND, rw));
   /**
+   * GstMeshRender:foreground-color:
+   *
+   * Surface colour as 0xAARRGGBB, before lighting (both sides), named as
+   * videotestsrc's. Points are drawn in it too.
+   */
+  g_object_class_install_property (gobject_class, PROP_FOREGROUND_COLOR,
+      g_param_spec_uint ("foreground-color", "Foreground Color",
+          "Surface colour to use (big-endian ARGB)", 0, G_MAXUINT32,
+          DEFAULT_COLOR, rw));
+  /**
+   * GstMeshRender:background:
+   *
+   * The old name of #GstMeshRender:background-color, kept working.
+   */
+  g_object_class_install_property (gobject_class, PROP_BACKGROUND,
+      g_param_spec_uint ("background", "Background",
+          "Deprecated: use background-color", 0, G_MAXUINT32,
+          DEFAULT_BACKGROUND, rw | G_PARAM_DEPRECATED));
+  /**
    * GstMeshRender:color:
    *
-   * Surface colour as 0xAARRGGBB, before lighting (both sides). Points are
-   * drawn in it too.
+   * The old name of #GstMeshRender:foreground-color, kept working.
    */
   g_object_class_install_property (gobject_class, PROP_COLOR,
       g_param_spec_uint ("color", "Color",
-          "Surface colour to use (big-endian ARGB)", 0, G_MAXUINT32,
-          DEFAULT_COLOR, rw));
+          "Deprecated: use foreground-color", 0, G_MAXUINT32,
+          DEFAULT_COLOR, rw | G_PARAM_DEPRECATED));
   /**
    * GstMeshRender:wire-color:
    *
@@ -1618,7 +1642,7 @@ gst_mesh_render_class_init (GstMeshRenderClass * klass)
   gst_element_class_set_static_metadata (element_class, "Mesh renderer",
       "Codec/Decoder/Video/Converter",
       "Renders raw animated meshes to video offscreen with OSMesa",
-      "meshwave");
+      "meshwave developers");
 
   trans_class->passthrough_on_same_caps = FALSE;
   trans_class->transform_caps =

@@ -41,7 +41,7 @@
  * decoder drops everything but the header and starts again at the next
  * sync point; frames before the segment start are not pushed.
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! meshwaveparse ! meshwavedec ! \
  *     meshcacheenc ! filesink location=cloth.pc2

@@ -34,7 +34,7 @@
  * A flushing seek upstream (FLUSH_STOP) ends the current stream: the next
  * frame starts a new one, with a new header.
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 meshtestsrc pattern=cloth num-buffers=400 ! meshwaveenc ! \
  *     filesink location=cloth.mwv
@@ -279,7 +279,7 @@ static const GstMeshField fields[] = {
 };
 
 G_DEFINE_TYPE (GstMeshwaveEnc, gst_meshwave_enc, GST_TYPE_ELEMENT)
-GST_ELEMENT_REGISTER_DEFINE (meshwaveenc, "meshwaveenc", GST_RANK_NONE,
+GST_ELEMENT_REGISTER_DEFINE (meshwaveenc, "meshwaveenc", GST_RANK_PRIMARY,
     GST_TYPE_MESHWAVE_ENC)
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",

@@ -43,7 +43,7 @@
  * The typefinder for `.mwv` is registered here too: a record whose payload
  * starts with the header type (0) and the magic "meshwave".
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! meshwaveparse ! meshwavedec ! \
  *     meshcacheenc ! filesink location=cloth.pc2

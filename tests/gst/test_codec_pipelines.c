@@ -125,7 +125,7 @@ GST_START_TEST (test_data_round_trip)
   dir = make_temp_dir ();
   out = g_build_filename (dir, "rt.pc2", NULL);
   desc = g_strdup_printf ("filesrc location=\"%s\" ! meshcacheparse "
-      "topology=\"%s\" ! meshwaveenc ! meshwavedec ! meshcacheenc ! "
+      "topology-location=\"%s\" ! meshwaveenc ! meshwavedec ! meshcacheenc ! "
       "filesink name=sink location=\"%s\"", pc2, obj, out);
   run_result_init (&r);
   run_ok (desc, &r);

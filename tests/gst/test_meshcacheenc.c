@@ -269,7 +269,7 @@ GST_START_TEST (test_cow_round_trip)
   path = g_build_filename (dir, "copy.pc2", NULL);
   for (k = 0; k < 2; k++) {
     desc = g_strdup_printf ("filesrc location=\"%s\" %s ! meshcacheparse "
-        "topology=\"%s\" ! meshcacheenc ! filesink name=sink "
+        "topology-location=\"%s\" ! meshcacheenc ! filesink name=sink "
         "location=\"%%s\"", pc2, via[k], obj);
     run_result_init (&r);
     d = run_to_file (desc, path, &size, &r);

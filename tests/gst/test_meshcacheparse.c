@@ -127,7 +127,7 @@ run_cow (const gchar * via)
   SKIP_IF_NULL (cow_load (&c) ? c.pc2 : NULL, "MESHWAVE_DATA cow.pc2");
   run_result_init (&r);
   desc = g_strdup_printf ("filesrc location=\"%s\" %s ! meshcacheparse "
-      "topology=\"%s\" ! fakesink name=sink", c.pc2, via, c.obj);
+      "topology-location=\"%s\" ! fakesink name=sink", c.pc2, via, c.obj);
   fail_unless (run_pipeline (desc, &r));
   fail_unless (r.error == NULL, "unexpected error");
   fail_unless (r.eos);
@@ -177,7 +177,7 @@ run_truncated (gsize extra, const gchar * via)
       + extra);
   run_result_init (&r);
   desc = g_strdup_printf ("filesrc location=\"%s\" %s ! meshcacheparse "
-      "topology=\"%s\" ! fakesink name=sink", path, via, c.obj);
+      "topology-location=\"%s\" ! fakesink name=sink", path, via, c.obj);
   fail_unless (run_pipeline (desc, &r));
   fail_unless (r.error == NULL, "a truncated file is not an error");
   fail_unless (r.eos);
@@ -249,7 +249,7 @@ GST_START_TEST (test_truncated_unknown_size)
   guint k;
 
   SKIP_IF_NULL (cow_load (&c) ? c.pc2 : NULL, "MESHWAVE_DATA cow.pc2");
-  props = g_strdup_printf ("topology=\"%s\"", c.obj);
+  props = g_strdup_printf ("topology-location=\"%s\"", c.obj);
   for (k = 0; k < 2; k++) {
     run_result_init (&r);
     run_appsrc (c.bytes, 32 + (gsize) 60 * c.nv * 12 + sizes[k], props, &r);
@@ -345,7 +345,7 @@ GST_START_TEST (test_topology_mismatch)
   dir = make_temp_dir ();
   obj = write_temp (dir, "tri.obj", (const guint8 *)
       "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 32);
-  props = g_strdup_printf ("topology=\"%s\"", obj);
+  props = g_strdup_printf ("topology-location=\"%s\"", obj);
   expect_error (c.pc2, props, "3 vertices", "2904");
   g_free (props);
 
@@ -451,7 +451,7 @@ run_seek (const gchar * via)
 
   SKIP_IF_NULL (cow_load (&c) ? c.pc2 : NULL, "MESHWAVE_DATA cow.pc2");
   desc = g_strdup_printf ("filesrc location=\"%s\" %s ! meshcacheparse "
-      "topology=\"%s\" ! appsink name=sink sync=false", c.pc2, via, c.obj);
+      "topology-location=\"%s\" ! appsink name=sink sync=false", c.pc2, via, c.obj);
   pipeline = gst_parse_launch (desc, NULL);
   fail_unless (pipeline != NULL);
   sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");

@@ -78,7 +78,9 @@ GST_START_TEST (test_properties_round_trip)
     for (i = 0; i < n; i++) {
       GParamSpec *p = specs[i];
 
+      /* A deprecated name shares its new name's field (test below). */
       if (p->owner_type != G_OBJECT_TYPE (el)
+          || (p->flags & G_PARAM_DEPRECATED)
           || (p->flags & G_PARAM_READWRITE) != G_PARAM_READWRITE
           || !other_value (p, &set[i])) {
         if (G_IS_VALUE (&set[i]))
@@ -112,6 +114,92 @@ GST_START_TEST (test_properties_round_trip)
 
 GST_END_TEST;
 
+/* Renamed properties: the old name still sets what the new name reads,
+ * and is marked deprecated. */
+GST_START_TEST (test_deprecated_aliases)
+{
+  static const struct
+  {
+    const gchar *element, *old_name, *new_name;
+  } aliases[] = {
+    {"meshcacheparse", "topology", "topology-location"},
+    {"meshrender", "background", "background-color"},
+    {"meshrender", "color", "foreground-color"},
+  };
+  guint i;
+
+  for (i = 0; i < G_N_ELEMENTS (aliases); i++) {
+    GstElement *el = gst_element_factory_make (aliases[i].element, NULL);
+    GParamSpec *old_spec;
+    GValue set = G_VALUE_INIT, got = G_VALUE_INIT;
+
+    if (el == NULL)             /* meshrender needs OSMesa */
+      continue;
+    old_spec = g_object_class_find_property (G_OBJECT_GET_CLASS (el),
+        aliases[i].old_name);
+    fail_unless (old_spec != NULL, "%s has no %s", aliases[i].element,
+        aliases[i].old_name);
+    fail_unless (old_spec->flags & G_PARAM_DEPRECATED, "%s.%s",
+        aliases[i].element, aliases[i].old_name);
+    fail_unless (other_value (old_spec, &set));
+    g_object_set_property (G_OBJECT (el), aliases[i].old_name, &set);
+    g_value_init (&got, G_PARAM_SPEC_VALUE_TYPE (old_spec));
+    g_object_get_property (G_OBJECT (el), aliases[i].new_name, &got);
+    fail_unless (gst_value_compare (&set, &got) == GST_VALUE_EQUAL,
+        "%s.%s does not set %s", aliases[i].element, aliases[i].old_name,
+        aliases[i].new_name);
+    g_value_unset (&set);
+    g_value_unset (&got);
+    gst_object_unref (el);
+  }
+}
+
+GST_END_TEST;
+
+/* encodebin looks for encoders and muxers among the factories of rank
+ * marginal and above (gst_element_factory_list_get_elements), filtered by
+ * caps: ours must be among them. */
+GST_START_TEST (test_encoders_found_by_rank)
+{
+  static const struct
+  {
+    GstElementFactoryListType type;
+    const gchar *caps, *name;
+    GstPadDirection dir;
+  } wanted[] = {
+    {GST_ELEMENT_FACTORY_TYPE_ENCODER, "model/x-meshwave", "meshwaveenc",
+        GST_PAD_SRC},
+    {GST_ELEMENT_FACTORY_TYPE_MUXER, "application/x-pc2", "meshcacheenc",
+        GST_PAD_SRC},
+  };
+  guint i;
+
+  for (i = 0; i < G_N_ELEMENTS (wanted); i++) {
+    GstPluginFeature *f = gst_registry_lookup_feature (gst_registry_get (),
+        wanted[i].name);
+    GList *all, *fit, *l;
+    GstCaps *caps;
+    gboolean found = FALSE;
+
+    if (f == NULL)              /* not built in this configuration */
+      continue;
+    gst_object_unref (f);
+    all = gst_element_factory_list_get_elements (wanted[i].type,
+        GST_RANK_MARGINAL);
+    caps = gst_caps_from_string (wanted[i].caps);
+    fit = gst_element_factory_list_filter (all, caps, wanted[i].dir, FALSE);
+    for (l = fit; l; l = l->next)
+      found |= g_str_equal (GST_OBJECT_NAME (l->data), wanted[i].name);
+    fail_unless (found, "%s is not found for %s", wanted[i].name,
+        wanted[i].caps);
+    gst_caps_unref (caps);
+    gst_plugin_feature_list_free (fit);
+    gst_plugin_feature_list_free (all);
+  }
+}
+
+GST_END_TEST;
+
 static Suite *
 properties_suite (void)
 {
@@ -119,6 +207,8 @@ properties_suite (void)
   TCase *tc = tcase_create ("general");
 
   tcase_add_test (tc, test_properties_round_trip);
+  tcase_add_test (tc, test_deprecated_aliases);
+  tcase_add_test (tc, test_encoders_found_by_rank);
   suite_add_tcase (s, tc);
   return s;
 }

@@ -36,7 +36,7 @@
 #define PULL_TIMEOUT (60 * GST_SECOND)
 #define SMALL_CAPS "video/x-raw,format=RGBA,width=160,height=120"
 /* Tests that count "mesh pixels" use a black background. */
-#define BLACK "background=0xff000000"
+#define BLACK "background-color=0xff000000"
 
 /* ------------------------------------------------------------------------ */
 /* Meshes */
@@ -605,7 +605,7 @@ static void
 test_formats (void)
 {
   Mesh torus = mesh_torus (32, 16, 1.0f, 0.4f);
-  const char *props = "background=0x80203040";
+  const char *props = "background-color=0x80203040";
   Image *rgba = render_xyz (&torus, NULL, props,
       "video/x-raw,format=RGBA,width=160,height=120");
   Image *bgra = render_xyz (&torus, NULL, props,
@@ -705,8 +705,8 @@ static void
 test_two_sided (void)
 {
   Mesh sheet = mesh_sheet (32);
-  Image *top = render (&sheet, BLACK " elevation=50 color=0xffffffff");
-  Image *bottom = render (&sheet, BLACK " elevation=-50 color=0xffffffff");
+  Image *top = render (&sheet, BLACK " elevation=50 foreground-color=0xffffffff");
+  Image *bottom = render (&sheet, BLACK " elevation=-50 foreground-color=0xffffffff");
   double mt = 0, mb = 0;
 
   CHECK (top && bottom);
