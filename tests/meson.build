@@ -79,6 +79,12 @@ if have_plugin
       args : [meson.project_source_root(), meson.project_build_root()],
       env : {'GST_REGISTRY' : meson.current_build_dir() / 'registry-pipelines.bin'},
       depends : [gstmeshwave, meshwave_exe], suite : 'examples', timeout : 300)
+    # Every gst-launch-1.0 line of the README and doc/ (doc/elements.md is
+    # the elements' own doc), run with bounded sinks and sources.
+    test('doc-examples', find_program('examples/doc_examples.py'),
+      args : [meson.project_source_root(), meson.project_build_root(), shared_data],
+      env : {'GST_REGISTRY' : meson.current_build_dir() / 'registry-doc-examples.bin'},
+      depends : [gstmeshwave, meshwave_exe], suite : 'examples', timeout : 600)
   endif
   if have_renderer
     subdir('render')
