@@ -491,3 +491,31 @@ gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
   gst_event_unref (event);
   return seek;
 }
+
+void
+gst_meshwave_caps_set_streamheader (GstCaps * caps, const guint8 * payload,
+    gsize size, gboolean records)
+{
+  GValue array = G_VALUE_INIT, value = G_VALUE_INIT;
+  GstBuffer *buf;
+
+  if (size > GST_MESHWAVE_MAX_STREAMHEADER)
+    return;
+  if (records) {
+    GstMapInfo map;
+
+    buf = gst_buffer_new_allocate (NULL, size + MW_RECORD_OVERHEAD, NULL);
+    gst_buffer_map (buf, &map, GST_MAP_WRITE);
+    mw_record_write (map.data, payload, size);
+    gst_buffer_unmap (buf, &map);
+  } else {
+    buf = gst_buffer_new_memdup (payload, size);
+  }
+  GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_HEADER);
+  g_value_init (&array, GST_TYPE_ARRAY);
+  g_value_init (&value, GST_TYPE_BUFFER);
+  gst_value_take_buffer (&value, buf);
+  gst_value_array_append_and_take_value (&array, &value);
+  gst_structure_take_value (gst_caps_get_structure (caps, 0), "streamheader",
+      &array);
+}

@@ -107,6 +107,20 @@ void gst_mesh_announce_video_stream (GstPad * srcpad);
 GstEvent *gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
     guint64 unit_frames);
 
+/* The largest header packet put into caps as streamheader: caps are
+ * printed (gst-launch-1.0 -v) and copied, and a header carries the
+ * topology, which can be megabytes. 64 KiB holds the header of a mesh of
+ * some 10 000 triangles. */
+#define GST_MESHWAVE_MAX_STREAMHEADER (64 * 1024)
+
+/* Sets "streamheader" in caps (writable) to the header packet, as the
+ * Vorbis, Theora and FLAC elements do, so that multifilesink starts every
+ * file and tcpserversink every client with it: payload of size bytes,
+ * wrapped in its record when records is TRUE (stream-format=mwv). Does
+ * nothing when the packet is larger than GST_MESHWAVE_MAX_STREAMHEADER. */
+void gst_meshwave_caps_set_streamheader (GstCaps * caps,
+    const guint8 * payload, gsize size, gboolean records);
+
 /* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
  * bits of its CRC-32. */
 guint32 gst_meshwave_header_ident (GstBuffer * header);

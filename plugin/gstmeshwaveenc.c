@@ -30,6 +30,10 @@
  * accepts records (a filesink, a tee, a decoder) the encoder writes them,
  * and bare packets only go to a peer that takes nothing else (an RTP
  * payloader). A file written through a tee is thus always valid.
+ * Once the header is coded it also goes into the caps as `streamheader`
+ * (at most 64 KiB), so that `multifilesink next-file=key-frame` writes
+ * segment files that each decode alone and tcpserversink starts every
+ * client with it (doc/media.md).
  *
  * A flushing seek upstream (FLUSH_STOP) ends the current stream: the next
  * frame starts a new one, with a new header.
@@ -481,6 +485,22 @@ gst_meshwave_enc_send_src_caps (GstMeshwaveEnc * self)
   return ok;
 }
 
+/* The caps again, with the header packet as their streamheader. */
+static void
+gst_meshwave_enc_set_streamheader (GstMeshwaveEnc * self,
+    const mw_packet * pkt)
+{
+  GstCaps *caps = gst_pad_get_current_caps (self->srcpad);
+
+  if (caps == NULL)
+    return;
+  caps = gst_caps_make_writable (caps);
+  gst_meshwave_caps_set_streamheader (caps, pkt->data, pkt->size,
+      self->out_format == OUT_MWV);
+  gst_pad_set_caps (self->srcpad, caps);
+  gst_caps_unref (caps);
+}
+
 /* Pushes every packet the encoder has ready. */
 static GstFlowReturn
 gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
@@ -528,8 +548,10 @@ gst_meshwave_enc_push_packets (GstMeshwaveEnc * self)
     GST_BUFFER_OFFSET (buf) = pkt.first_frame;
     GST_BUFFER_OFFSET_END (buf) = pkt.type == MW_PACKET_KEY
         || pkt.type == MW_PACKET_NODES ? pkt.last_frame + 1 : pkt.first_frame;
-    if (pkt.type == MW_PACKET_HEADER)
+    if (pkt.type == MW_PACKET_HEADER) {
       GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_HEADER);
+      gst_meshwave_enc_set_streamheader (self, &pkt);
+    }
     if (!pkt.sync)
       GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_DELTA_UNIT);
     if (self->discont) {

@@ -37,6 +37,10 @@
  * `.mwv` file again). Downstream picks through the caps; whenever it
  * accepts records (a filesink, a tee, a decoder), the parser writes them.
  *
+ * The header also goes into the caps as `streamheader` (at most 64 KiB),
+ * so that multifilesink and tcpserversink start every file and every
+ * client with it (doc/media.md).
+ *
  * A seek with a negative rate is refused: reverse playback is not
  * supported.
  *
@@ -245,6 +249,8 @@ take_header (GstMeshwaveParse * self, const guint8 * payload, gsize size)
       "parsed", G_TYPE_BOOLEAN, TRUE,
       "stream-format", G_TYPE_STRING,
       self->out_format == OUT_MWV ? "mwv" : "packet", NULL);
+  gst_meshwave_caps_set_streamheader (caps, payload, size,
+      self->out_format == OUT_MWV);
   GST_DEBUG_OBJECT (self, "header: %" GST_PTR_FORMAT ", %" G_GUINT64_FORMAT
       " frames, segments of %u", (gpointer) caps, self->total_frames,
       self->segment_frames);

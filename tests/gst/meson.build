@@ -76,3 +76,14 @@ if get_option('codec_elements') and have_renderer
     args : [meshwave_exe.full_path(), shared_data, meson.current_build_dir() / 'tmp-playback'],
     suite : 'gst', env : env, depends : [gstmeshwave, meshwave_exe], timeout : 600)
 endif
+
+# Stored and served output through the streamheader: multifilesink segment
+# files, tcpserversink viewers, segment files over HTTP (stored.sh).
+if get_option('codec_elements') and have_renderer
+  env = environment(gst_test_env + {
+    'GST_REGISTRY' : meson.current_build_dir() / 'registry-stored.bin'})
+  test('stored', find_program('stored.sh'),
+    args : [meshwave_exe.full_path(), meson.project_source_root(),
+            meson.current_build_dir() / 'tmp-stored'],
+    suite : 'gst', env : env, depends : [gstmeshwave, meshwave_exe], timeout : 600)
+endif
