@@ -56,6 +56,7 @@ static const bench_codec *const all_codecs[] = {
 #ifdef MWB_HAVE_ZFP
     &bench_codec_zfp,
 #endif
+    &bench_codec_gltfpack,
 };
 #define NUM_CODECS (sizeof all_codecs / sizeof all_codecs[0])
 
@@ -87,10 +88,12 @@ const char *bench_peer_versions(void)
     n += (size_t)snprintf(buf + n, sizeof buf - n, ", draco not built");
 #endif
 #ifdef MWB_HAVE_ZFP
-    snprintf(buf + n, sizeof buf - n, ", zfp %s", ZFP_VERSION_STRING);
+    n += (size_t)snprintf(buf + n, sizeof buf - n, ", zfp %s", ZFP_VERSION_STRING);
 #else
-    snprintf(buf + n, sizeof buf - n, ", zfp not built");
+    n += (size_t)snprintf(buf + n, sizeof buf - n, ", zfp not built");
 #endif
+    snprintf(buf + n, sizeof buf - n, ", gltfpack %s",
+             bench_gltfpack_available() ? "on the PATH" : "not installed");
     return buf;
 }
 
@@ -390,7 +393,8 @@ static void usage(FILE *f)
 "  --runs N              timed runs per configuration; the median counts (default 3)\n"
 "  --markdown FILE       write the report there instead of stdout\n"
 "  --json FILE           write every figure as JSON (tools/bench/plot_rd.py plots it)\n"
-"  --codecs LIST         a subset of meshwave,meshwave-effort1,paper,zstd,meshopt,draco,zfp\n"
+"  --codecs LIST         a subset of meshwave,meshwave-effort1,paper,zstd,meshopt,draco,zfp,\n"
+"                        gltfpack (when it is on the PATH)\n"
 "  --rmse LIST           meshwave default-profile sweep (default\n"
 "                        1e-3,7e-4,6e-4,5.5e-4,5e-4,4e-4,3e-4,2.5e-4,2e-4,1.8e-4,1.5e-4,1.2e-4,1e-4,7e-5,5e-5,3e-5,2e-5,1e-5)\n"
 "  --keep LIST           meshwave paper-profile sweep (default 0.1,0.01)\n"
@@ -495,7 +499,7 @@ static int codec_selected(const bench_options *o, const bench_codec *k)
 static int check_codecs(const char *list)
 {
     static const char *known[] = { "meshwave", "meshwave-effort1", "paper", "zstd",
-                                   "meshopt", "draco", "zfp" };
+                                   "meshopt", "draco", "zfp", "gltfpack" };
     for (const char *p = list; *p;) {
         size_t n = strcspn(p, ",");
         int ok = 0;
@@ -571,6 +575,8 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
         } else if (!strcmp(k->family, "zfp")) {
             for (int i = 0; i < o->n_zfp_tol; i++)
                 ADD(o->zfp_tol[i], 0, "tol=%g·diag", o->zfp_tol[i]);
+        } else if (!strcmp(k->family, "gltfpack") && bench_gltfpack_available()) {
+            ADD(0, 0, "-cc, of meshwave's .glb");
         }
 #undef ADD
     }

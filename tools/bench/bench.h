@@ -106,6 +106,10 @@ extern const bench_codec bench_codec_draco;
 #ifdef MWB_HAVE_ZFP
 extern const bench_codec bench_codec_zfp;
 #endif
+/* Runs the gltfpack program; its configurations exist only when
+ * bench_gltfpack_available() finds it on the PATH. */
+extern const bench_codec bench_codec_gltfpack;
+int bench_gltfpack_available(void);
 
 /* Peer library versions, for the report; "" when the peer was not built. */
 const char *bench_peer_versions(void);
@@ -200,7 +204,8 @@ void bench_machine(char *buf, size_t size);
 /* ---- small helpers ---------------------------------------------------- */
 
 double bench_now(void);     /* wall clock, seconds */
-double bench_cpu_now(void); /* this process's CPU time, seconds */
+double bench_cpu_now(void); /* CPU seconds of this process and of the children
+                               it has waited for (a peer that runs programs) */
 void bench_errf(char *err, size_t errlen, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))

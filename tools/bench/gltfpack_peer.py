@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The gltfpack route as a peer row: size and error of our .glb after gltfpack.
 
-usage: gltfpack_peer.py MESHWAVE INPUT.pc2 [--json OUT.json]
+usage: gltfpack_peer.py MESHWAVE INPUT.pc2 [--json OUT.json] [--keep DIR]
 
 What a meshoptimizer user would do: `meshwave convert INPUT.pc2 -o x.glb`
 (one morph target per frame, doc/formats.md), then `gltfpack -cc` on it. The
@@ -12,6 +12,8 @@ meshopt's compression, lossless on quantized positions: this script does not
 decode it to check), as a viewer plays them at the
 input's frame times, with gltfpack's vertices matched back to the input's
 (gltfpack reorders and merges them).
+With --keep, DIR keeps packed.glb and played.pc2 (the frames as played):
+meshwave-bench's gltfpack row (codec_gltfpack.c) reads them.
 """
 import json
 import math
@@ -146,8 +148,10 @@ def match(src, dst, step):
 
 def main():
     mw, src = sys.argv[1], sys.argv[2]
-    out_json = sys.argv[4] if len(sys.argv) > 4 and sys.argv[3] == "--json" else None
-    with tempfile.TemporaryDirectory() as d:
+    opts = dict(zip(sys.argv[3::2], sys.argv[4::2]))
+    out_json, keep = opts.get("--json"), opts.get("--keep")
+    with tempfile.TemporaryDirectory() as tmp:
+        d = keep or tmp
         glb, packed, quant = f"{d}/in.glb", f"{d}/packed.glb", f"{d}/quant.glb"
         subprocess.run([mw, "convert", src, "-o", glb], check=True)
         subprocess.run(["gltfpack", "-i", glb, "-o", packed, "-cc", *EXTRA], check=True,

@@ -9,9 +9,11 @@ bench_sources = files(
   'inputs.c',         # files, the cloth and the wave
   'report.c',         # Markdown and JSON
   'codec_meshwave.c', # meshwave, default and paper profile
+  'codec_gltfpack.c', # gltfpack on our .glb, when it is installed
 )
 bench_deps = [meshwave_dep, libm]
-bench_args = ['-DMWB_SOURCE_ROOT="@0@"'.format(meson.project_source_root())]
+bench_args = ['-DMWB_SOURCE_ROOT="@0@"'.format(meson.project_source_root()),
+              '-DMWB_MESHWAVE_CLI="@0@"'.format(meshwave_exe.full_path())]
 bench_found = []
 bench_needs_cpp = false
 

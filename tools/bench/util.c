@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include "bench.h"
@@ -144,8 +145,13 @@ double bench_now(void)
 double bench_cpu_now(void)
 {
     struct timespec ts;
+    struct rusage ru;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+    double t = (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+    if (getrusage(RUSAGE_CHILDREN, &ru) == 0)
+        t += (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+             (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+    return t;
 }
 
 void bench_errf(char *err, size_t errlen, const char *fmt, ...)
