@@ -14,6 +14,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -197,6 +198,25 @@ static const char *ai_name(const struct aiString *s)
     return s->length > 0 && s->length < MAXLEN && memchr(s->data, '\0', MAXLEN) ? s->data : "";
 }
 
+/* A morph target whose vertex count differs from its mesh's is only a
+ * warning to Assimp's glTF reader, which then keeps the mesh's own
+ * positions for it: the clip would bake without moving. The warning is the
+ * only trace, so load() listens for it. The CLI imports one file at a
+ * time. */
+static char target_mismatch[256];
+
+static void on_assimp_log(const char *message, char *user)
+{
+    (void)user;
+    if (!target_mismatch[0] && strstr(message, "does not match the vertex count")) {
+        const char *m = strstr(message, "Positions");
+        if (!m)
+            m = strstr(message, "Normals");
+        snprintf(target_mismatch, sizeof target_mismatch, "%s", m ? m : message);
+        target_mismatch[strcspn(target_mismatch, "\r\n")] = '\0';
+    }
+}
+
 static const struct aiScene *load(const char *path, int md2_frame)
 {
     struct aiPropertyStore *props = aiCreatePropertyStore();
@@ -204,7 +224,11 @@ static const struct aiScene *load(const char *path, int md2_frame)
         return NULL;
     if (md2_frame >= 0)
         aiSetImportPropertyInteger(props, AI_CONFIG_IMPORT_MD2_KEYFRAME, md2_frame);
+    struct aiLogStream log = { on_assimp_log, NULL };
+    target_mismatch[0] = '\0';
+    aiAttachLogStream(&log);
     const struct aiScene *sc = aiImportFileExWithProperties(path, import_flags, NULL, props);
+    aiDetachLogStream(&log);
     aiReleasePropertyStore(props);
     return sc;
 }
@@ -775,6 +799,10 @@ int import_bake(mw_anim *a, const char *path, const import_opts *o)
     baker b;
     memset(&b, 0, sizeof b);
     unsigned clip = 0;
+    if (target_mismatch[0]) {
+        cli_error("%s: a morph target changes the topology (%s)", name, target_mismatch);
+        goto done;
+    }
     if (sc->mNumAnimations == 0 || !sc->mAnimations) {
         cli_error("%s: no animation in the file (%u meshes, static)", name, sc->mNumMeshes);
         goto done;

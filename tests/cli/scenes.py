@@ -344,6 +344,62 @@ def check_bad():
     print("bad input: one clear line, exit 1, no output")
 
 
+def morph_gltf(path, target_vertices):
+    """A triangle with one morph target of target_vertices vertices (the
+    mesh has 3), its weight animated from 0 to 1 over a second."""
+    pos = [0, 0, 0, 1, 0, 0, 0, 1, 0]
+    tgt = [0, 0, 1] * target_vertices
+    blob = (struct.pack(f"<{len(pos)}f", *pos) + struct.pack(f"<{len(tgt)}f", *tgt) +
+            struct.pack("<4f", 0.0, 1.0, 0.0, 1.0) + struct.pack("<3H2x", 0, 1, 2))
+    t = 36 + 12 * target_vertices
+    views = [(0, 36), (36, 12 * target_vertices), (t, 8), (t + 8, 8), (t + 16, 6)]
+    g = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64," +
+                     base64.b64encode(blob).decode()}],
+        "bufferViews": [{"buffer": 0, "byteOffset": o, "byteLength": n} for o, n in views],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+             "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": target_vertices, "type": "VEC3",
+             "min": [0, 0, 1], "max": [0, 0, 1]},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR",
+             "min": [0], "max": [1]},
+            {"bufferView": 3, "componentType": 5126, "count": 2, "type": "SCALAR"},
+            {"bufferView": 4, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 4,
+                                    "targets": [{"POSITION": 1}]}], "weights": [0]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}], "scene": 0,
+        "animations": [{"samplers": [{"input": 2, "output": 3, "interpolation": "LINEAR"}],
+                        "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}],
+    }
+    with open(path, "w") as f:
+        json.dump(g, f)
+
+
+def check_topology_change():
+    """A morph target of 4 vertices on a mesh of 3: Assimp only warns and
+    keeps the mesh's positions for it, so the clip would bake still. It is
+    refused; the same file with a target of 3 vertices bakes and moves."""
+    bad, good = f"{TMP}/target4.gltf", f"{TMP}/target3.gltf"
+    morph_gltf(bad, 4)
+    morph_gltf(good, 3)
+    out = f"{TMP}/target.pc2"
+    if os.path.exists(out):
+        os.remove(out)
+    r = meshwave("convert", bad, "-o", out, want=1)
+    if "changes the topology" not in r.stderr or "target4.gltf" not in r.stderr:
+        fail(f"a target of another vertex count: {r.stderr!r}")
+    if os.path.exists(out):
+        fail("a target of another vertex count: an output was left behind")
+    meshwave("convert", good, "-o", out)
+    last = read_pc2(out)[-1]
+    if len(last) != 3 or any(abs(p[2] - 1.0) > 1e-6 for p in last):
+        fail(f"a target of 3 vertices: the last frame is {last}, not moved to z = 1")
+    print("topology change: a morph target of another vertex count is refused")
+
+
 def refused_or_read(args):
     """Runs meshwave: exit 0, or 1 with its message; never a signal or a hang."""
     r = subprocess.run([MW, *args], capture_output=True, text=True, timeout=120)
@@ -528,6 +584,7 @@ def main():
     check_info(CUBE, "morph_cube")
     check_merge_and_pick()
     check_bad()
+    check_topology_change()
     check_broken_assets()
     check_hostile()
     if subprocess.run(["sh", "-c", "command -v assimp"], capture_output=True).returncode:
