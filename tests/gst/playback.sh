@@ -7,6 +7,7 @@
 # usage: playback.sh MESHWAVE_CLI DATA_DIR WORK_DIR
 # (GST_PLUGIN_PATH and GST_REGISTRY come from the environment.)
 set -u
+. "$(dirname "$0")/script_common.sh"
 cli=$1
 data=$2
 work=$3
@@ -22,12 +23,6 @@ done
 rm -rf "$work"
 mkdir -p "$work/cache" "$work/bare"
 cd "$work" || exit 1
-
-fail () {
-  echo "FAIL: $1"
-  [ -f out.txt ] && sed 's/^/    /' out.txt | tail -20
-  status=1
-}
 
 # Runs a gst-launch-1.0 line; it must exit 0 and post no ERROR.
 launch () {

@@ -10,6 +10,7 @@
 # usage: stored.sh MESHWAVE_CLI SOURCE_DIR WORK_DIR
 # (GST_PLUGIN_PATH and GST_REGISTRY come from the environment.)
 set -u
+. "$(dirname "$0")/script_common.sh"
 cli=$1
 src=$2
 work=$3
@@ -17,12 +18,6 @@ status=0
 rm -rf "$work"
 mkdir -p "$work/enc" "$work/parse"
 cd "$work" || exit 1
-
-fail () {
-  echo "FAIL: $1"
-  [ -f out.txt ] && sed 's/^/    /' out.txt | tail -20
-  status=1
-}
 
 # Frames first..last (counted from 0) of two PC2 files are equal.
 same_frames () {

@@ -463,10 +463,11 @@ GST_START_TEST (test_truncated_wait_and_play)
 
 GST_END_TEST;
 
-/* Play on a live clock: with only the header and a few packets in, each
- * clock tick still gets its frame; packets that arrive later make the
- * frames after them complete. */
-GST_START_TEST (test_play_live_clock)
+/* Play on the clock: with only the header and a few packets in, each clock
+ * tick still gets its frame; packets that arrive later make the frames
+ * after them complete. Live, and not live (a file over a slow link). */
+static void
+play_on_clock (gboolean live)
 {
   TestStream ts;
   GstHarness *h;
@@ -480,13 +481,17 @@ GST_START_TEST (test_play_live_clock)
   fail_unless_equals_int (count, 20);
   h = dec_harness (&ts, "strategy=play", FALSE);
   gst_harness_use_testclock (h);
-  gst_harness_set_upstream_latency (h, 0);
+  if (live)
+    gst_harness_set_upstream_latency (h, 0);
+  else
+    gst_harness_set_live (h, FALSE);
   /* The header and the first NODES packet only. */
   gst_harness_push (h, test_stream_buffer (&ts, 0, FALSE));
   gst_harness_push (h, test_stream_buffer (&ts, 1, FALSE));
   for (f = 0; f < 5; f++) {
     /* Once the task waits for a deadline, every frame due is out. */
-    fail_unless (gst_harness_wait_for_clock_id_waits (h, 1, 10));
+    fail_unless (gst_harness_wait_for_clock_id_waits (h, 1, 10),
+        "frame %u is not waited for on the clock", f);
     if (gst_harness_buffers_in_queue (h) == 0)
       fail_unless (gst_harness_crank_single_clock_wait (h));
     buf = gst_harness_pull (h);
@@ -520,51 +525,16 @@ GST_START_TEST (test_play_live_clock)
   test_stream_clear (&ts);
 }
 
+GST_START_TEST (test_play_live_clock)
+{
+  play_on_clock (TRUE);
+}
+
 GST_END_TEST;
 
-/* Play in a non-live pipeline (a file over a slow link): frames still go
- * out on the clock, best effort from what has arrived, and sharpen as the
- * rest arrives. */
 GST_START_TEST (test_play_clock_not_live)
 {
-  TestStream ts;
-  GstHarness *h;
-  GstBuffer *buf;
-  guint i, f;
-  gfloat *ref;
-  guint count;
-
-  test_stream_encode (&ts, 20, 0, MW_ORDER_TIME, 300, 20);
-  count = reference_decode (&ts, ts.packets->len, FALSE, &ref);
-  fail_unless_equals_int (count, 20);
-  h = dec_harness (&ts, "strategy=play", FALSE);
-  gst_harness_use_testclock (h);
-  gst_harness_set_live (h, FALSE);
-  /* The header and the first NODES packet only. */
-  gst_harness_push (h, test_stream_buffer (&ts, 0, FALSE));
-  gst_harness_push (h, test_stream_buffer (&ts, 1, FALSE));
-  for (f = 0; f < 5; f++) {
-    fail_unless (gst_harness_wait_for_clock_id_waits (h, 1, 10),
-        "frame %u is not waited for on the clock", f);
-    if (gst_harness_buffers_in_queue (h) == 0)
-      fail_unless (gst_harness_crank_single_clock_wait (h));
-    buf = gst_harness_pull (h);
-    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (buf), f);
-    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), f * FRAME_NS);
-    gst_buffer_unref (buf);
-  }
-  for (i = 2; i < ts.packets->len; i++)
-    gst_harness_push (h, test_stream_buffer (&ts, i, FALSE));
-  for (f = 5; f < 20; f++) {
-    buf = gst_harness_pull (h);
-    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (buf), f);
-    fail_unless (buffer_equals_floats (buf, ref + (gsize) f * ts.nv * 3,
-            ts.nv), "frame %u", f);
-    gst_buffer_unref (buf);
-  }
-  g_free (ref);
-  gst_harness_teardown (h);
-  test_stream_clear (&ts);
+  play_on_clock (FALSE);
 }
 
 GST_END_TEST;
