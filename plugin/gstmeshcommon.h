@@ -110,7 +110,7 @@ GstEvent *gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
 /* The largest header packet put into caps as streamheader: caps are
  * printed (gst-launch-1.0 -v) and copied, and a header carries the
  * topology, which can be megabytes. 64 KiB holds the header of a mesh of
- * some 10 000 triangles. */
+ * some 16 000 triangles (the cow's, 5804 triangles, is 22 833 bytes). */
 #define GST_MESHWAVE_MAX_STREAMHEADER (64 * 1024)
 
 /* Sets "streamheader" in caps (writable) to the header packet, as the
