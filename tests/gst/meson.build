@@ -66,6 +66,13 @@ if gst_inspect.found() and get_option('codec_elements')
             'meshwaveenc', 'meshwavedec', 'meshwaveparse'],
     suite : 'gst', env : env, depends : gstmeshwave, timeout : 60)
 endif
+if gst_inspect.found() and get_option('codec_elements') and have_renderer
+  env = environment(gst_test_env + {
+    'GST_REGISTRY' : meson.current_build_dir() / 'registry-inspect-video.bin'})
+  test('inspect-videodec', find_program('inspect.sh'),
+    args : [gst_inspect.full_path(), plugin_dir, 'meshwavevideodec'],
+    suite : 'gst', env : env, depends : gstmeshwave, timeout : 60)
+endif
 
 # Stock tools (gst-play-1.0, gst-discoverer-1.0, playbin, decodebin) on a
 # .mwv and a point cache, and a .mwv stored through a tee (playback.sh).
