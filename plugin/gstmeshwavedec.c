@@ -24,7 +24,11 @@
  *   arrived: a frame whose packets are all there goes out at once, the
  *   others at the last moment, coarse but on time, and the frames after
  *   them sharpen as their packets arrive. When nothing at all is known of a
- *   frame of a live stream yet, the previous frame is repeated. Live, the
+ *   frame of a live stream yet, the previous frame is repeated: over a link
+ *   slower than the stream's own rate, every frame's data comes after its
+ *   time, so the picture stays on the last frame that came in time (a
+ *   stream of lower rate is the remedy: encode for the link, or serve
+ *   segment files at several rates). Live, the
  *   latency it adds is one frame, and its maximum is unbounded: packets wait
  *   inside as long as the delay takes. Not live (a file, progressive HTTP
  *   over a slow link), the pipeline prerolls on the first complete frame,
