@@ -60,7 +60,7 @@ fi
 labels=""
 for loss in 0 1 5 20; do
     p=$(python3 -c "print($loss / 100)")
-    gst-launch-1.0 -q filesrc location="$tmp/src.pc2" ! meshcacheparse topology="$tmp/src.obj" ! \
+    gst-launch-1.0 -q filesrc location="$tmp/src.pc2" ! meshcacheparse topology-location="$tmp/src.obj" ! \
         meshwaveenc segment=25 packet-size=1000 ! rtpmeshwavepay mtu=1400 $pay ! \
         identity drop-probability="$p" ! \
         "application/x-rtp,media=application,clock-rate=90000,encoding-name=X-MESHWAVE" ! \

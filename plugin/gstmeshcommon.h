@@ -90,6 +90,37 @@ gboolean gst_meshwave_src_wants_mwv (GstPad * srcpad);
  * segment), and refusing says so instead of an EOS with no frame. */
 gboolean gst_mesh_refuse_reverse_seek (GstObject * parser, GstEvent * event);
 
+/* Before a parser's first caps on srcpad: when the stream-start there has
+ * no stream or one of unknown type, pushes it again with a stream of type
+ * VIDEO, and a stream collection of that stream. decodebin3 (and so
+ * playbin3) exposes only the audio, video and text streams it selects, and
+ * parsebin types a stream from its caps' name: model/ would be unknown,
+ * never selected. Meshes are meant to be seen, through meshrender, so the
+ * parsers announce them as video, as a demuxer announces its streams. */
+void gst_mesh_announce_video_stream (GstPad * srcpad);
+
+/* event itself, or, for a KEY_UNIT seek in TIME or DEFAULT format, a
+ * copy (event unreffed) whose start is the sync point before it (or after
+ * it with SNAP_AFTER, the nearest with SNAP_NEAREST; GstSeekFlags), the
+ * stream having one every unit_frames frames at fps_n / fps_d, and which is
+ * ACCURATE, so that the segment starts there. */
+GstEvent *gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
+    guint64 unit_frames);
+
+/* The largest header packet put into caps as streamheader: caps are
+ * printed (gst-launch-1.0 -v) and copied, and a header carries the
+ * topology, which can be megabytes. 64 KiB holds the header of a mesh of
+ * some 16 000 triangles (the cow's, 5804 triangles, is 22 833 bytes). */
+#define GST_MESHWAVE_MAX_STREAMHEADER (64 * 1024)
+
+/* Sets "streamheader" in caps (writable) to the header packet, as the
+ * Vorbis, Theora and FLAC elements do, so that multifilesink starts every
+ * file and tcpserversink every client with it: payload of size bytes,
+ * wrapped in its record when records is TRUE (stream-format=mwv). Does
+ * nothing when the packet is larger than GST_MESHWAVE_MAX_STREAMHEADER. */
+void gst_meshwave_caps_set_streamheader (GstCaps * caps,
+    const guint8 * payload, gsize size, gboolean records);
+
 /* The identifier RTP gives a stream header (doc/rtp.md §3): the low 24
  * bits of its CRC-32. */
 guint32 gst_meshwave_header_ident (GstBuffer * header);

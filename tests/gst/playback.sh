@@ -1,12 +1,13 @@
 #!/bin/sh
 # Stock GStreamer tools on meshwave files, as a new user runs them:
-# gst-discoverer-1.0 and gst-play-1.0, playbin, uridecodebin and
+# gst-discoverer-1.0 and gst-play-1.0, playbin, playbin3, uridecodebin and
 # decodebin without caps, on a .mwv and on a .pc2 (and an .mdd) with NAME.obj
 # beside it; a point cache without one warns; a .mwv written through a tee
 # is valid. Video goes to fakesink.
 # usage: playback.sh MESHWAVE_CLI DATA_DIR WORK_DIR
 # (GST_PLUGIN_PATH and GST_REGISTRY come from the environment.)
 set -u
+. "$(dirname "$0")/script_common.sh"
 cli=$1
 data=$2
 work=$3
@@ -22,12 +23,6 @@ done
 rm -rf "$work"
 mkdir -p "$work/cache" "$work/bare"
 cd "$work" || exit 1
-
-fail () {
-  echo "FAIL: $1"
-  [ -f out.txt ] && sed 's/^/    /' out.txt | tail -20
-  status=1
-}
 
 # Runs a gst-launch-1.0 line; it must exit 0 and post no ERROR.
 launch () {
@@ -86,6 +81,11 @@ for file in clip.mwv cache/cow.pc2; do
   uri="file://$work/$file"
   launch playbin uri="$uri" video-sink=fakesink audio-sink=fakesink \
     && echo "ok: playbin $file"
+  # decodebin3 plugs one decoder and fakesink takes anything: the converter
+  # to I420 makes sure that video, not meshes, reaches the sink.
+  launch playbin3 uri="$uri" \
+    video-sink="videoconvert ! video/x-raw,format=I420 ! fakesink" \
+    audio-sink=fakesink && echo "ok: playbin3 $file"
   launch uridecodebin uri="$uri" ! videoconvert ! fakesink \
     && echo "ok: uridecodebin $file"
   launch filesrc location="$file" ! decodebin ! videoconvert ! fakesink \
