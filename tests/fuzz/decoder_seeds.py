@@ -2,7 +2,7 @@
 """Writes the decoder target's small current-format seeds into
 corpus/decoder (or DIR): one short stream of a 9-vertex wave per feature,
 so that a campaign's inputs stay small and every execution cheap. The
-older formats' seeds (v1-*, v2-*) and dense-topology.mwv are kept files,
+older formats' seeds (v1-*, v2-*, v3-*) and dense-topology.mwv are kept files,
 not written here (doc/fuzzing.md).
 usage: decoder_seeds.py MESHWAVE [DIR]"""
 import os, struct, subprocess, sys, tempfile

@@ -429,7 +429,7 @@ moving_load (Moving * m, const gchar * name, const gchar * label,
 
   m->rtp = g_ptr_array_new_with_free_func ((GDestroyNotify) gst_buffer_unref);
   desc = g_strdup_printf ("filesrc location=\"%s\" ! meshcacheparse "
-      "topology=\"%s\" ! meshwaveenc segment=%d packet-size=%d ! "
+      "topology-location=\"%s\" ! meshwaveenc segment=%d packet-size=%d ! "
       "rtpmeshwavepay mtu=%d config-interval=1 config-in-caps=true ! "
       "fakesink name=sink", pc2, obj, MOVING_SEGMENT, MOVING_PACKET,
       MOVING_MTU);
