@@ -32,7 +32,7 @@
  * rebuilt. The memory is given back as soon as a packet is complete or
  * dropped.
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 udpsrc port=5000 caps="application/x-rtp, media=application, \
  *     clock-rate=90000, encoding-name=X-MESHWAVE, payload=96" ! \

@@ -32,7 +32,7 @@
  * base64 (`config`), for SDP; it is off by default because a header can be
  * megabytes.
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 meshtestsrc pattern=cloth is-live=true ! \
  *     meshwaveenc segment=25 packet-size=1000 ! rtpmeshwavepay ! \
