@@ -34,6 +34,7 @@ lib_sources = files(
   'src/decode/refs.c',         # chained packets: references, stand-ins, waiting
   'src/decode/vmask.c',        # bitmaps of vertex positions received
   'src/decode/synth.c',        # a frame summed from its nodes
+  'src/decode/threads.c',      # packets decoded ahead by worker threads
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',
   'src/io/meshio_mdd.c',
@@ -43,6 +44,7 @@ lib_sources = files(
   'src/sim/patterns.c',        # mw_sim: pattern dispatch and analytic patterns
 )
 
+threads_dep = dependency('threads')
 lib_inc = include_directories('include')
 lib_src_inc = include_directories('src')
 
@@ -62,7 +64,7 @@ libmeshwave = library('meshwave', lib_sources,
   include_directories : [lib_inc, lib_src_inc],
   c_args : lib_args,
   gnu_symbol_visibility : 'hidden',
-  dependencies : [libm],
+  dependencies : [libm, threads_dep],
   version : meson.project_version(),
   install : true)
 
@@ -71,7 +73,7 @@ libmeshwave = library('meshwave', lib_sources,
 libmeshwave_internal = static_library('meshwave_internal',
   objects : libmeshwave.extract_all_objects(recursive : false))
 meshwave_internal_dep = declare_dependency(link_with : libmeshwave_internal,
-  include_directories : [lib_inc, lib_src_inc], dependencies : [libm])
+  include_directories : [lib_inc, lib_src_inc], dependencies : [libm, threads_dep])
 
 meshwave_dep = declare_dependency(link_with : libmeshwave,
   include_directories : lib_inc, dependencies : [libm])

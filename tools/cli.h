@@ -89,6 +89,11 @@ int cli_parse_scene_fps(const char *cmd, const char *s, import_opts *o);
     "  --fps N               a scene's sampling rate (default: its clip's own, from the\n"  \
     "                        spacing of its keys, 10..120; an MD2: 10)\n"
 
+/* The help line of --threads (a .mwv input's decoder; encode: also its encoder). */
+#define THREADS_HELP                                                                       \
+    "  --threads N           threads decoding a .mwv input, 0 = one per core (default 1);\n" \
+    "                        the frames are the same at every count\n"
+
 /* ---- progress on a terminal only ---- */
 
 typedef struct cli_progress {
@@ -209,6 +214,7 @@ typedef struct source_opts {
     int auto_topology;     /* else take NAME.obj beside a NAME.pc2 / NAME.mdd when it exists */
     uint64_t truncate;     /* .mwv: use only this many bytes; UINT64_MAX = all */
     int play;              /* .mwv: best effort (the "play" strategy) instead of "wait" */
+    uint32_t threads;      /* .mwv: the decoder's threads (--threads); 1 by default */
     import_opts scene;     /* a scene: the clip, the mesh and the rate */
 } source_opts;
 

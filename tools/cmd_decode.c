@@ -9,6 +9,7 @@
 
 static const char decode_help[] =
     "usage: meshwave decode IN.mwv -o OUTPUT [--truncate BYTES] [--strategy wait|play]\n"
+    "                       [--threads N]\n"
     "\n"
     "Decodes a .mwv stream ('-' reads it from stdin) frame by frame into OUTPUT: a .pc2 or\n"
     ".mdd (NAME.obj with the topology and frame 0 is written beside it), an OBJ pattern\n"
@@ -24,6 +25,7 @@ static const char decode_help[] =
     "  --strategy play       write every frame of the stream, best effort: what is missing\n"
     "                        counts as zero. A corrupt record or a rejected packet is\n"
     "                        skipped with one warning instead of failing\n"
+    THREADS_HELP
     "  -v, --verbose         print what was written on stderr\n"
     "  -h, --help            show this help\n"
     "\n"
@@ -35,6 +37,7 @@ static const char decode_help[] =
 static const char convert_help[] =
     "usage: meshwave convert INPUT -o OUTPUT [--topology MESH.obj]\n"
     "                        [--animation NAME|INDEX] [--mesh NAME|INDEX] [--fps N]\n"
+    "                        [--threads N]\n"
     "\n"
     "Converts between .pc2, .mdd, OBJ sequences (a pattern such as frames/%04d.obj, numbered\n"
     "from 0), a single .obj (frame 0 only) and glTF 2.0 (.glb or .gltf, written as one\n"
@@ -50,11 +53,12 @@ static const char convert_help[] =
     "  --topology MESH.obj   the triangles (default: NAME.obj beside a NAME.pc2/NAME.mdd input)\n"
     "  --format pc2|mdd      the format of '-o -' (default pc2)\n"
     SCENE_OPTIONS_HELP
+    THREADS_HELP
     "  -v, --verbose         print what was written on stderr\n"
     "  -h, --help            show this help\n";
 
 enum { O_OUTPUT, O_TRUNCATE, O_STRATEGY, O_FORMAT, O_TOPOLOGY, O_ANIMATION, O_MESH, O_FPS,
-       O_VERBOSE, O_HELP };
+       O_THREADS, O_VERBOSE, O_HELP };
 
 /* One index space for both commands; an empty name is an option the command lacks. */
 static const cli_opt decode_opts[] = {
@@ -62,6 +66,7 @@ static const cli_opt decode_opts[] = {
     [O_STRATEGY] = {"strategy", 0, 1},   [O_FORMAT] = {"format", 0, 1},
     [O_TOPOLOGY] = {"", 0, 1},           [O_ANIMATION] = {"", 0, 1},
     [O_MESH] = {"", 0, 1},               [O_FPS] = {"", 0, 1},
+    [O_THREADS] = {"threads", 0, 1},
     [O_VERBOSE] = {"verbose", 'v', 0},   [O_HELP] = {"help", 'h', 0},
     {NULL, 0, 0},
 };
@@ -71,6 +76,7 @@ static const cli_opt convert_opts[] = {
     [O_STRATEGY] = {"", 0, 1}, [O_FORMAT] = {"format", 0, 1},
     [O_TOPOLOGY] = {"topology", 0, 1},   [O_ANIMATION] = {"animation", 0, 1},
     [O_MESH] = {"mesh", 0, 1},           [O_FPS] = {"fps", 0, 1},
+    [O_THREADS] = {"threads", 0, 1},
     [O_VERBOSE] = {"verbose", 'v', 0},   [O_HELP] = {"help", 'h', 0},
     {NULL, 0, 0},
 };
@@ -217,6 +223,10 @@ static int run(int argc, char **argv, int is_decode)
                 so.play = 1;
             else
                 return cli_usage_error(cmd, "--strategy: unknown value '%s' (wait or play)", a.arg);
+            break;
+        case O_THREADS:
+            if (cli_parse_u32(cmd, "--threads", a.arg, 0, MW_THREADS_MAX, &so.threads) != CLI_OK)
+                return CLI_USAGE;
             break;
         case O_VERBOSE: verbose = 1; break;
         case O_HELP: fputs(is_decode ? decode_help : convert_help, stdout); return CLI_OK;

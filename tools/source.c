@@ -19,6 +19,7 @@ void source_default_opts(source_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->truncate = UINT64_MAX;
+    o->threads = 1;
 }
 
 /* ---- topology from an OBJ ---- */
@@ -255,12 +256,36 @@ static int anim_next(source *s, float *xyz)
 
 /* ---- .mwv, decoded as it is read ---- */
 
+/* Records read at once when the decoder has threads. */
+#define PUMP_AHEAD 16
+
 static void stream_warn(source *s, const char *what, uint64_t at, const char *why)
 {
     s->warned++;
     if (s->warned == 1)
         cli_warn("%s: %s at byte %llu: %s; going on (--strategy play)", s->name, what,
                  (unsigned long long)at, why);
+}
+
+/* A packet the decoder rejected: an error with wait, a warning with play.
+ * With threads, the decoder reports it when it has taken it, which may be
+ * a few records after it. 1 when going on, -1 on an error (printed). */
+static int packet_error(source *s, uint64_t at, int e)
+{
+    const char *where = s->opts.threads == 1 ? "packet at byte" : "packet at or before byte";
+    if (!s->opts.play) {
+        cli_error("%s: %s %llu: %s", s->name, where, (unsigned long long)at, mw_strerror(e));
+        return -1;
+    }
+    stream_warn(s, s->opts.threads == 1 ? "packet" : "packet at or before", at, mw_strerror(e));
+    return 1;
+}
+
+/* At the end of the input: what the decoder's threads found last. */
+static int mwv_flush(source *s)
+{
+    int e = mw_decoder_flush(s->dec);
+    return e < 0 && packet_error(s, s->rd.pos, e) < 0 ? -1 : 0;
 }
 
 /* Feeds the next record to the decoder: 1 when one was read, 0 at the end of
@@ -276,6 +301,10 @@ static int mwv_pump(source *s)
         switch (st) {
         case MWV_RECORD: {
             int e = mw_decoder_send_packet(s->dec, payload, size);
+            /* play: each packet taken before the next frame is asked for,
+             * so that a loss is seen at the same frame whatever the threads */
+            if (e >= 0 && s->opts.play)
+                e = mw_decoder_flush(s->dec);
             mw_packet_info pi;
             if (s->have_info && mw_packet_probe(payload, size, &pi) == MW_OK &&
                 pi.type != MW_PACKET_HEADER) {
@@ -291,13 +320,7 @@ static int mwv_pump(source *s)
             }
             if (e == MW_OK || e == MW_EAGAIN)
                 return 1;
-            if (!s->opts.play) {
-                cli_error("%s: packet at byte %llu: %s", s->name, (unsigned long long)at,
-                          mw_strerror(e));
-                return -1;
-            }
-            stream_warn(s, "packet", at, mw_strerror(e));
-            return 1;
+            return packet_error(s, at, e);
         }
         case MWV_NEWSTREAM:
             cli_error("%s: a second stream starts at byte %llu; one file holds one stream",
@@ -326,10 +349,10 @@ static int mwv_pump(source *s)
                 stream_warn(s, "truncated record", at, "cut short");
             }
             s->bytes = s->rd.pos;
-            return 0;
+            return mwv_flush(s);
         case MWV_END:
             s->bytes = s->rd.pos;
-            return 0;
+            return mwv_flush(s);
         case MWV_NOMEM:
             cli_error("%s: %s", s->name, mw_strerror(MW_ENOMEM));
             return -1;
@@ -347,6 +370,7 @@ static int mwv_open_source(source *s)
         return CLI_FAIL;
     mw_decoder_settings ds;
     mw_decoder_default_settings(&ds);
+    ds.threads = s->opts.threads;
     int e = mw_decoder_open(&s->dec, &ds);
     if (e != MW_OK) {
         cli_error("%s: %s", s->name, mw_strerror(e));
@@ -467,7 +491,13 @@ static int mwv_next_frame(source *s, float *xyz)
         }
         if (s->ended)
             return 0;
-        int p = mwv_pump(s);
+        /* With threads, several records at a time, for the threads to decode
+         * side by side (wait only: its frames do not depend on when they are
+         * asked for). */
+        unsigned ahead = s->opts.threads != 1 && !s->opts.play ? PUMP_AHEAD : 1;
+        int p = 1;
+        for (unsigned i = 0; i < ahead && p > 0; i++)
+            p = mwv_pump(s);
         if (p < 0)
             return -1;
         if (p == 0) {

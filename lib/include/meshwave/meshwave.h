@@ -104,8 +104,15 @@ typedef struct mw_encoder_settings {
                                  step vary along time, coarser where the motion is busy and
                                  finer where it is calm, at the same overall error and
                                  fewer bytes (doc/codec.md); 1 keeps one step a segment */
-    uint32_t reserved[5];     /* zero; room for new settings without an ABI break */
+    uint32_t threads;         /* threads coding segments, 0 ... MW_THREADS_MAX: 0 = one per
+                                 online core, 1 (the default) = the calling thread alone.
+                                 The stream is the same at every count; with more than one,
+                                 a segment's packets come out once it is coded, later */
+    uint32_t reserved[4];     /* zero; room for new settings without an ABI break */
 } mw_encoder_settings;
+
+/* The most threads an encoder or decoder takes (its settings' threads). */
+#define MW_THREADS_MAX 64
 
 /* The highest mw_encoder_settings.effort. */
 #define MW_EFFORT_MAX 1
@@ -130,6 +137,7 @@ typedef struct mw_encoder_settings {
  *   fps_num/fps_den both at least 1
  *   effort          0 ... MW_EFFORT_MAX; levels 0 ... MW_MAX_LEVELS
  *   uniform_steps   0 or 1; profile, prefilter, order: one of their enums
+ *   threads         0 ... MW_THREADS_MAX
  * packet_bytes and reserved take any value.
  */
 #define MW_RMSE_MAX 1.0
@@ -261,7 +269,13 @@ typedef struct mw_decoder_settings {
     uint32_t cpu_flags_off;  /* MW_CPU_* features not to use even where the CPU has them;
                                 default 0: all it has. Every choice decodes to the same
                                 bits; MW_CPU_ALL gives the portable C loops alone */
-    uint32_t reserved[7];
+    uint32_t threads;        /* threads decoding packets, 0 ... MW_THREADS_MAX: 0 = one per
+                                online core, 1 (the default) = the calling thread alone.
+                                Frames are the same at every count. With more than one,
+                                NODES packets are decoded in the background while more are
+                                sent (send several before asking for frames), and an error
+                                in one comes back later (mw_decoder_flush) */
+    uint32_t reserved[6];
 } mw_decoder_settings;
 
 /* CPU features the decoder's vectorised loops need (x86-64; elsewhere there
@@ -295,6 +309,8 @@ typedef struct mw_stream_info {
 
 typedef struct mw_decoder mw_decoder;
 
+/* Creates a decoder; s NULL takes the defaults. MW_OK, MW_EINVAL for threads
+ * above MW_THREADS_MAX, MW_ENOMEM. *out is NULL on failure. */
 MW_API int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s);
 
 /*
@@ -303,9 +319,18 @@ MW_API int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s);
  * MW_EAGAIN. Packets may be missing or arrive out of order; a missing one
  * only leaves its coefficients at zero. Returns MW_OK, MW_ECORRUPT,
  * MW_EVERSION, MW_ELIMIT or MW_ENOMEM; after an error the decoder is still
- * usable and has dropped only that packet.
+ * usable and has dropped only that packet. With threads other than 1, a
+ * packet after the header is taken in the background: the error returned
+ * may be that of an earlier packet (the first not reported yet), and that
+ * of this one comes with a later call or mw_decoder_flush.
  */
 MW_API int mw_decoder_send_packet(mw_decoder *dec, const uint8_t *data, size_t size);
+
+/* Waits until every packet sent has been taken. Returns MW_OK, or the first
+ * error of a packet taken in the background that no call has returned yet
+ * (that packet was dropped, as mw_decoder_send_packet says). With threads 1
+ * there is none: MW_OK. */
+MW_API int mw_decoder_flush(mw_decoder *dec);
 
 /* Copies the header's description. MW_EAGAIN before a header has arrived. */
 MW_API int mw_decoder_get_info(mw_decoder *dec, mw_stream_info *info);

@@ -6,6 +6,7 @@
  */
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "common/bigbuf.h"
 #include "common/bitio.h"
@@ -15,6 +16,7 @@
 #include "decode/refs.h"
 #include "decode/segments.h"
 #include "decode/synth.h"
+#include "decode/threads.h"
 #include "dsp/cpu.h"
 #include "dsp/dsp.h"
 #include "entropy/coefcode.h"
@@ -27,11 +29,23 @@ void mw_decoder_default_settings(mw_decoder_settings *s)
     s->max_vertices = 1u << 22;
     s->max_triangles = 1u << 23;
     s->max_memory = (uint64_t)1 << 30;
+    s->threads = 1;
+}
+
+/* Threads 0: one per online core. */
+static unsigned resolve_threads(uint32_t threads)
+{
+    if (threads)
+        return threads;
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : n > MW_THREADS_MAX ? MW_THREADS_MAX : (unsigned)n;
 }
 
 int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
 {
     *out = NULL;
+    if (s && s->threads > MW_THREADS_MAX)
+        return MW_EINVAL;
     mw_decoder *d = calloc(1, sizeof(*d));
     if (!d)
         return MW_ENOMEM;
@@ -39,6 +53,7 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
         d->s = *s;
     else
         mw_decoder_default_settings(&d->s);
+    d->threads = resolve_threads(d->s.threads);
     mw_slab_init(&d->blocks, BLOCK_VALUES * sizeof(float));
     mw_dsp_init(&d->dsp, mw_cpu_flags() & ~d->s.cpu_flags_off);
     *out = d;
@@ -47,6 +62,7 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
 
 static void drop_header(mw_decoder *d)
 {
+    mw_dec_pool_stop(&d->pool); /* its workers read the topology */
     mw_dec_chain_free(d);
     mw_dec_segments_drop(d);
     mw_slab_drain(&d->blocks);
@@ -71,10 +87,19 @@ static void drop_header(mw_decoder *d)
     d->have_last = 0;
 }
 
+/* Takes the packets queued for the workers, as if each had been taken when
+ * it was sent: what follows sees the state it would see without threads. */
+static void drain(mw_decoder *d)
+{
+    if (d->pool)
+        mw_dec_pool_drain(d->pool);
+}
+
 void mw_decoder_reset(mw_decoder *d)
 {
     if (!d)
         return;
+    drain(d);
     mw_dec_chain_drop(d);
     mw_dec_segments_drop(d);
     d->batch_count = 0;
@@ -99,6 +124,8 @@ void mw_decoder_close(mw_decoder **pd)
 }
 
 /* ---- header ---- */
+
+static int take_one(mw_decoder *d, const uint8_t *data, size_t size);
 
 static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
 {
@@ -152,6 +179,9 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
             return MW_ENOMEM;
         }
     }
+    /* Without workers (none would start) it decodes as with threads 1. */
+    if (d->threads > 1 && mw_dec_pool_start(&d->pool, d, d->threads - 1, take_one) < 0)
+        d->pool = NULL;
     d->have_header = 1;
     return MW_OK;
 }
@@ -162,6 +192,7 @@ int mw_decoder_get_info(mw_decoder *d, mw_stream_info *info)
         return MW_EINVAL;
     if (!d->have_header)
         return MW_EAGAIN;
+    drain(d); /* an END queued has the frame count */
     memset(info, 0, sizeof(*info));
     info->format_version = d->h.version;
     info->profile = d->h.profile;
@@ -269,16 +300,9 @@ static int pending_add(mw_decoder *d, const uint8_t *data, size_t size)
     return mw_dec_pending_keep(d, data, size, &p);
 }
 
-int mw_decoder_send_packet(mw_decoder *d, const uint8_t *data, size_t size)
+/* A packet after the header, as it is sent or, with workers, in its turn. */
+static int take_one(mw_decoder *d, const uint8_t *data, size_t size)
 {
-    if (!d || (!data && size))
-        return MW_EINVAL;
-    if (size == 0)
-        return MW_ECORRUPT;
-    if (data[0] == MW_PACKET_HEADER)
-        return take_header(d, data, size);
-    if (!d->have_header)
-        return MW_EAGAIN;
     if (data[0] == MW_PACKET_END) {
         uint64_t total;
         if (mw_end_read(data, size, &total) < 0 ||
@@ -298,17 +322,50 @@ int mw_decoder_send_packet(mw_decoder *d, const uint8_t *data, size_t size)
     return MW_OK;
 }
 
-/* ---- frames ---- */
-
-uint64_t mw_decoder_frames_complete(const mw_decoder *d)
+int mw_decoder_send_packet(mw_decoder *d, const uint8_t *data, size_t size)
 {
-    return d ? d->complete : 0;
+    if (!d || (!data && size))
+        return MW_EINVAL;
+    if (size == 0)
+        return MW_ECORRUPT;
+    if (data[0] == MW_PACKET_HEADER)
+        return take_header(d, data, size);
+    if (!d->have_header)
+        return MW_EAGAIN;
+    if (d->pool)
+        return mw_dec_pool_send(d->pool, data, size);
+    return take_one(d, data, size);
 }
 
-uint64_t mw_decoder_frames_known(const mw_decoder *d)
+int mw_decoder_flush(mw_decoder *d)
 {
+    if (!d)
+        return MW_EINVAL;
+    if (!d->pool)
+        return MW_OK;
+    mw_dec_pool_drain(d->pool);
+    return mw_dec_pool_report(d->pool);
+}
+
+/* ---- frames ---- */
+
+/* The queries below see every packet sent, taken: they drain the workers'
+ * queue first, which changes the decoder but not what it answers. */
+uint64_t mw_decoder_frames_complete(const mw_decoder *cd)
+{
+    mw_decoder *d = (mw_decoder *)cd;
+    if (!d)
+        return 0;
+    drain(d);
+    return d->complete;
+}
+
+uint64_t mw_decoder_frames_known(const mw_decoder *cd)
+{
+    mw_decoder *d = (mw_decoder *)cd;
     if (!d || !d->have_header)
         return 0;
+    drain(d);
     uint64_t total = mw_dec_known_total(d);
     if (total)
         return total;
@@ -325,6 +382,7 @@ int mw_decoder_get_frame(mw_decoder *d, mw_frame_mode mode, float *xyz, uint64_t
         return MW_EINVAL;
     if (!d->have_header)
         return MW_EAGAIN;
+    drain(d);
     uint64_t total = mw_dec_known_total(d);
     if (!d->out_set)
         return d->ended ? MW_EEOF : MW_EAGAIN;
@@ -381,6 +439,7 @@ int mw_decoder_seek(mw_decoder *d, uint64_t frame)
 {
     if (!d)
         return MW_EINVAL;
+    drain(d);
     if (d->out_set && frame < d->out_pos) {
         dseg *g = mw_dec_segment_find(d, frame);
         if (!g || frame - g->start < g->freed_below ||
@@ -397,6 +456,7 @@ void mw_decoder_end(mw_decoder *d)
 {
     if (!d)
         return;
+    drain(d);
     d->ended = 1;
     /* What still waits for a reference will not get it. */
     if (d->npending) {

@@ -5,7 +5,8 @@
  *  nodes.c     a NODES packet into its segment's nodes;
  *  refs.c      chained packets: reference nodes, stand-ins, packets waiting;
  *  vmask.c     bitmaps of the vertex positions received;
- *  synth.c     a frame summed from the nodes that cover it.
+ *  synth.c     a frame summed from the nodes that cover it;
+ *  threads.c   packets decoded ahead by worker threads.
  *
  * A frame is rebuilt directly from the nodes whose support covers it (the
  * per-frame term lists of order.c), not by running the synthesis cascade
@@ -158,6 +159,8 @@ struct mw_decoder {
     size_t pending_bytes;
     int32_t *stand_in;    /* nch values: a lost reference's stand-in */
     int32_t *last0_res;   /* nch values: the coder's residuals of a packet's last level-0 node */
+    unsigned threads;     /* workers for a stream (s.threads resolved); 1: none */
+    struct mw_dec_pool *pool; /* threads.h; NULL without workers */
 };
 
 /* The stream's frame count as far as known: an END packet has the truth (a

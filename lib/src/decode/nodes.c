@@ -4,6 +4,7 @@
 
 #include "decode/refs.h"
 #include "decode/segments.h"
+#include "decode/threads.h"
 #include "decode/vmask.h"
 #include "quant/quant.h"
 
@@ -111,8 +112,7 @@ int mw_dec_take_nodes(mw_decoder *d, dseg *g, const mw_packet_head *p, int conce
                         .nvr = p->vtx_count, .version = d->h.version, .ref = ref,
                         .ref_guessed = guessed, .ref_res = ref_res, .last0_res = keep_res};
     node_sink ns = {d, g, p, last0, keep_res};
-    int err = mw_coef_read(p->body, p->body_size, d->h.profile, &d->topo, d->ctab, &blk,
-                           store_node, &ns);
+    int err = mw_dec_coef_read(d, p, &blk, store_node, &ns);
     free(level);
     if (err < 0)
         return err;
