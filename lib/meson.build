@@ -28,6 +28,7 @@ lib_sources = files(
   'src/encode/steps.c',        # steps along time
   'src/encode/quantiser.c',    # node steps, nearest and predictive quantisers
   'src/encode/packetize.c',    # nodes into packets, KEY packets
+  'src/encode/threads.c',      # batches of frames coded side by side
   'src/decode/decoder.c',      # API, header, packets in, frames out
   'src/decode/segments.c',     # segments held, their blocks, their release
   'src/decode/nodes.c',        # a NODES packet into its segment

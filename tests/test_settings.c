@@ -26,6 +26,7 @@ static void set_field(mw_encoder_settings *s, const char *name, double v)
     else if (!strcmp(name, "effort")) s->effort = (uint32_t)v;
     else if (!strcmp(name, "levels")) s->levels = (uint32_t)v;
     else if (!strcmp(name, "uniform_steps")) s->uniform_steps = (uint32_t)v;
+    else if (!strcmp(name, "threads")) s->threads = (uint32_t)v;
     else if (!strcmp(name, "profile")) s->profile = (mw_profile)v;
     else if (!strcmp(name, "prefilter")) s->prefilter = (mw_prefilter)v;
     else if (!strcmp(name, "order")) s->order = (mw_order)v;
@@ -72,6 +73,9 @@ static const tcase cases[] = {
     {"levels", MW_MAX_LEVELS, NULL, 0, NULL},
     {"levels", MW_MAX_LEVELS + 1, NULL, 0, "levels"},
     {"uniform_steps", 2, NULL, 0, "uniform_steps"},
+    {"threads", 0, NULL, 0, NULL},
+    {"threads", MW_THREADS_MAX, NULL, 0, NULL},
+    {"threads", MW_THREADS_MAX + 1, NULL, 0, "threads"},
     {"profile", 2, NULL, 0, "profile"},
     {"prefilter", 3, NULL, 0, "prefilter"},
     {"order", 3, NULL, 0, "order"},

@@ -14,7 +14,7 @@ static const char encode_help[] =
     "usage: meshwave encode INPUT -o OUT.mwv [--topology MESH.obj] [--fps N] [--rmse R | --bpfv B]\n"
     "                       [--profile paper [--prefilter position|velocity|acceleration] [--tolerance E] [--keep F] [--step S]]\n"
     "                       [--order time|depth-first|progressive] [--segment FRAMES] [--effort 0|1]\n"
-    "                       [--levels N] [--uniform-steps]\n"
+    "                       [--levels N] [--uniform-steps] [--threads N]\n"
     "\n"
     "Compresses an animation (.pc2, .mdd, an OBJ pattern such as frames/%04d.obj, a .mwv,\n"
     "which is decoded first, or a scene such as .fbx, .gltf, .dae, .x or .md2, whose clip is\n"
@@ -46,6 +46,9 @@ static const char encode_help[] =
     "                        overall error; time order, --rmse mode)\n"
     "  --packet-bytes N      aim for packets of about N bytes (default: about 16 a\n"
     "                        segment, between 1400 bytes and 64 KiB)\n"
+    "  --threads N           threads coding segments side by side (and decoding a .mwv\n"
+    "                        input), 0 = one per core (default 1); the stream is the same\n"
+    "                        at every count. A single segment is coded by one thread\n"
     "  --animation NAME|INDEX  a scene's clip (default: the first; 'meshwave info' lists them)\n"
     "  --mesh NAME|INDEX     a scene's mesh to bake (default: every mesh, merged)\n"
     "                        (--fps also sets a scene's sampling rate; default: its clip's\n"
@@ -68,7 +71,7 @@ static const char encode_help[] =
 enum {
     O_OUTPUT, O_TOPOLOGY, O_FPS, O_RMSE, O_BPFV, O_PROFILE, O_PREFILTER, O_TOLERANCE,
     O_KEEP, O_STEP, O_ORDER, O_SEGMENT, O_PACKET, O_EFFORT, O_LEVELS, O_UNIFORM, O_VERBOSE,
-    O_ANIMATION, O_MESH, O_HELP
+    O_ANIMATION, O_MESH, O_THREADS, O_HELP
 };
 
 static const cli_opt encode_opts[] = {
@@ -81,7 +84,7 @@ static const cli_opt encode_opts[] = {
     [O_PACKET] = {"packet-bytes", 0, 1}, [O_EFFORT] = {"effort", 0, 1},
     [O_LEVELS] = {"levels", 0, 1},     [O_UNIFORM] = {"uniform-steps", 0, 0},
     [O_VERBOSE] = {"verbose", 'v', 0}, [O_ANIMATION] = {"animation", 0, 1},
-    [O_MESH] = {"mesh", 0, 1},
+    [O_MESH] = {"mesh", 0, 1},         [O_THREADS] = {"threads", 0, 1},
     [O_HELP] = {"help", 'h', 0},       {NULL, 0, 0},
 };
 
@@ -243,6 +246,10 @@ int cmd_encode(int argc, char **argv)
         case O_EFFORT: effort = a.arg; break;
         case O_LEVELS: levels = a.arg; break;
         case O_UNIFORM: uniform = 1; break;
+        case O_THREADS:
+            if (cli_parse_u32(cmd, "--threads", a.arg, 0, MW_THREADS_MAX, &so.threads) != CLI_OK)
+                return CLI_USAGE;
+            break;
         case O_VERBOSE: verbose = 1; break;
         case O_HELP: fputs(encode_help, stdout); return CLI_OK;
         }
@@ -313,6 +320,7 @@ int cmd_encode(int argc, char **argv)
     if (levels && cli_parse_u32(cmd, "--levels", levels, 1, MW_MAX_LEVELS, &s.levels) != CLI_OK)
         return CLI_USAGE;
     s.uniform_steps = (uint32_t)uniform;
+    s.threads = so.threads;
     uint32_t fps_num = 0, fps_den = 0;
     if (fps && cli_parse_fps(cmd, "--fps", fps, &fps_num, &fps_den) != CLI_OK)
         return CLI_USAGE;

@@ -6,10 +6,10 @@
  */
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "common/bigbuf.h"
 #include "common/bitio.h"
+#include "common/cores.h"
 #include "common/packet.h"
 #include "decode/decoder_internal.h"
 #include "decode/nodes.h"
@@ -32,15 +32,6 @@ void mw_decoder_default_settings(mw_decoder_settings *s)
     s->threads = 1;
 }
 
-/* Threads 0: one per online core. */
-static unsigned resolve_threads(uint32_t threads)
-{
-    if (threads)
-        return threads;
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n < 1 ? 1 : n > MW_THREADS_MAX ? MW_THREADS_MAX : (unsigned)n;
-}
-
 int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
 {
     *out = NULL;
@@ -53,7 +44,7 @@ int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s)
         d->s = *s;
     else
         mw_decoder_default_settings(&d->s);
-    d->threads = resolve_threads(d->s.threads);
+    d->threads = mw_threads_resolve(d->s.threads);
     mw_slab_init(&d->blocks, BLOCK_VALUES * sizeof(float));
     mw_dsp_init(&d->dsp, mw_cpu_flags() & ~d->s.cpu_flags_off);
     *out = d;

@@ -16,6 +16,7 @@
 
 #include "common/bigbuf.h"
 #include "common/bitio.h"
+#include "common/cores.h"
 #include "common/format.h"
 #include "common/packet.h"
 #include "encode/encoder_internal.h"
@@ -44,6 +45,7 @@ struct mw_encoder {
     uint64_t seg_start;
     float bmin[3], bmax[3];
 
+    mw_enc_pool *pool;     /* threads.c; NULL with threads 1 */
     queued *q;
     size_t q_head, q_count, q_cap;
     uint8_t *current;      /* the packet last handed out */
@@ -62,6 +64,7 @@ void mw_encoder_default_settings(mw_encoder_settings *s)
     s->rmse = 1e-4;
     s->tolerance = -1.0;
     s->levels = 0; /* chosen per segment, up to MW_LEVELS_DEFAULT */
+    s->threads = 1;
 }
 
 void mw_encoder_paper_settings(mw_encoder_settings *s)
@@ -78,6 +81,7 @@ void mw_encoder_close(mw_encoder **penc)
     if (!penc || !*penc)
         return;
     mw_encoder *e = *penc;
+    mw_enc_pool_stop(&e->pool); /* its workers use the mesh and e->sc */
     mw_segenc_free(&e->sc); /* before the tables its quantiser uses */
     mw_coeftables_free(&e->ctab);
     mw_topology_free(&e->topo);
@@ -131,6 +135,12 @@ int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s, uint32_t num
         e->bmin[a] = INFINITY;
         e->bmax[a] = -INFINITY;
     }
+    unsigned threads = mw_threads_resolve(e->s.threads);
+    if (threads > 1 && mw_enc_pool_start(&e->pool, &e->s, &e->topo, e->plan_segments, &e->sc,
+                                         threads - 1) < 0) {
+        mw_encoder_close(&e);
+        return MW_ENOMEM;
+    }
     *out = e;
     return MW_OK;
 }
@@ -174,6 +184,19 @@ static int queue_packet(void *ctx, mw_bytes *b, const mw_packet *meta)
     return e->error ? MW_ENOMEM : MW_OK;
 }
 
+/* With threads: the packets of the batches coded so far to the queue,
+ * waiting until at most keep are left. A batch that failed makes the
+ * encoder fail. */
+static int collect(mw_encoder *e, unsigned keep)
+{
+    if (!e->pool)
+        return MW_OK;
+    int err = mw_enc_pool_collect(e->pool, keep, queue_packet, e, &e->seg_index);
+    if (err < 0)
+        e->error = 1;
+    return err < 0 ? err : e->error ? MW_ENOMEM : MW_OK;
+}
+
 int mw_encoder_get_packet(mw_encoder *e, mw_packet *pkt)
 {
     if (!e || !pkt)
@@ -182,6 +205,9 @@ int mw_encoder_get_packet(mw_encoder *e, mw_packet *pkt)
     e->current = NULL;
     if (e->error)
         return MW_ENOMEM;
+    int err = collect(e, UINT32_MAX);
+    if (err < 0)
+        return err;
     if (!e->q_count)
         return e->ended ? MW_EEOF : MW_EAGAIN;
     queued *slot = &e->q[e->q_head];
@@ -196,57 +222,85 @@ int mw_encoder_get_packet(mw_encoder *e, mw_packet *pkt)
 
 /* ---- segments ---- */
 
-/* Codes the first part->frames buffered frames as the next segment. */
-static int encode_part(mw_encoder *e, const mw_part_plan *part)
+int mw_enc_batch_plan(const mw_encoder_settings *s, const mw_topology *t, int measure,
+                      mw_enc_batch *b)
 {
-    double diag = mw_enc_box_diag(e->bmin, e->bmax);
-    mw_segment seg = {.index = e->seg_index, .start = e->seg_start, .frames = part->frames,
-                      .levels = part->levels, .target = e->s.rmse * diag * part->error_scale,
-                      .diag = diag, .code_key = e->seg_index > 0};
-    int err = mw_segenc_encode(&e->sc, &seg, &e->buf, &e->buf_rows, e->key, queue_packet, e);
-    if (err < 0)
-        return err;
-    e->seg_index++;
-    e->seg_start += part->frames;
-    return e->error ? MW_ENOMEM : MW_OK;
+    return mw_enc_plan(s, t, b->buf, b->n, b->diag, measure, &b->plan);
 }
 
-/* Codes the buffered frames as the planner says: as one segment, or cut in
- * two. The first part is coded from a copy, so that its coefficient rows,
- * a few more than its frames, cannot overwrite the second part's frames;
- * those then move to the front of the buffer. */
+/* Codes the first part->frames frames of *buf as segment index. */
+static int encode_part(const mw_encoder_settings *s, mw_segenc *sc, const mw_enc_batch *b,
+                       const mw_part_plan *part, uint32_t index, uint64_t start, float **buf,
+                       size_t *rows, mw_packet_sink sink, void *sink_ctx)
+{
+    mw_segment seg = {.index = index, .start = start, .frames = part->frames,
+                      .levels = part->levels, .target = s->rmse * b->diag * part->error_scale,
+                      .diag = b->diag, .code_key = index > 0};
+    return mw_segenc_encode(sc, &seg, buf, rows, b->key, sink, sink_ctx);
+}
+
+/* As one segment, or cut in two. The first part is coded from a copy, so
+ * that its coefficient rows, a few more than its frames, cannot overwrite
+ * the second part's frames; those then move to the front of the buffer. */
+int mw_enc_batch_code(const mw_encoder_settings *s, mw_segenc *sc, mw_enc_batch *b,
+                      mw_packet_sink sink, void *sink_ctx)
+{
+    const mw_plan *plan = &b->plan;
+    if (plan->parts == 1)
+        return encode_part(s, sc, b, &plan->part[0], b->index, b->start, &b->buf, &b->rows, sink,
+                           sink_ctx);
+    size_t nch = (size_t)sc->topo->nv * 3;
+    uint32_t cut = plan->part[0].frames;
+    float *part = mw_bigbuf_alloc((size_t)cut * nch * sizeof(float));
+    size_t part_rows = cut;
+    if (!part)
+        return MW_ENOMEM;
+    memcpy(part, b->buf, (size_t)cut * nch * sizeof(float));
+    int err = encode_part(s, sc, b, &plan->part[0], b->index, b->start, &part, &part_rows, sink,
+                          sink_ctx);
+    free(part); /* the segment coder may have grown it */
+    if (err < 0)
+        return err;
+    memmove(b->buf, b->buf + (size_t)cut * nch, (size_t)(b->n - cut) * nch * sizeof(float));
+    return encode_part(s, sc, b, &plan->part[1], b->index + 1, b->start + cut, &b->buf, &b->rows,
+                       sink, sink_ctx);
+}
+
+/* Codes the buffered frames as the planner says, here or, with threads,
+ * by the pool (the buffer goes with the batch). */
 static int encode_buffered(mw_encoder *e)
 {
-    uint32_t n = e->nbuf;
     /* A box with extent under the one errors are relative to could not
      * meet the error asked for (a box of none is coded exactly). */
     double extent = mw_enc_box_extent(e->bmin, e->bmax);
     if (extent > 0 && extent < MW_EXTENT_MIN)
         return MW_ERANGE;
-    mw_plan plan;
-    int err = mw_enc_plan(&e->s, &e->topo, e->buf, n, mw_enc_box_diag(e->bmin, e->bmax),
-                          e->plan_segments, &plan);
-    if (err < 0)
-        return err;
+    mw_enc_batch b = {.buf = e->buf, .rows = e->buf_rows, .n = e->nbuf,
+                      .diag = mw_enc_box_diag(e->bmin, e->bmax), .start = e->seg_start,
+                      .index = e->seg_index, .key = e->key};
     e->nbuf = 0;
-    if (plan.parts == 1)
-        return encode_part(e, &plan.part[0]);
-    uint32_t cut = plan.part[0].frames;
-    float *all = e->buf, *part = mw_bigbuf_alloc((size_t)cut * e->nch * sizeof(float));
-    size_t all_rows = e->buf_rows;
-    if (!part)
-        return MW_ENOMEM;
-    memcpy(part, all, (size_t)cut * e->nch * sizeof(float));
-    e->buf = part;
-    e->buf_rows = cut;
-    err = encode_part(e, &plan.part[0]);
-    free(e->buf); /* the segment coder may have grown it */
-    e->buf = all;
-    e->buf_rows = all_rows;
+    if (e->pool) {
+        int err = collect(e, mw_enc_pool_room(e->pool));
+        /* Its own key: a later segment's is written while this one's is read. */
+        if (err < 0 || !(b.key = malloc(e->nch * sizeof(float))))
+            return err < 0 ? err : MW_ENOMEM;
+        memcpy(b.key, e->key, e->nch * sizeof(float));
+        e->buf = NULL;
+        e->buf_rows = 0;
+        e->seg_start += b.n;
+        mw_enc_pool_submit(e->pool, &b, e->seg_index);
+        return collect(e, UINT32_MAX);
+    }
+    int err = mw_enc_batch_plan(&e->s, &e->topo, e->plan_segments, &b);
+    if (err >= 0)
+        err = mw_enc_batch_code(&e->s, &e->sc, &b, queue_packet, e);
+    e->buf = b.buf; /* grown, maybe */
+    e->buf_rows = b.rows;
     if (err < 0)
         return err;
-    memmove(all, all + (size_t)cut * e->nch, (size_t)(n - cut) * e->nch * sizeof(float));
-    return encode_part(e, &plan.part[1]);
+    e->seg_index = b.index + b.plan.parts;
+    e->seg_start += b.n;
+    return e->error ? MW_ENOMEM : MW_OK;
 }
 
 static void emit_header(mw_encoder *e, const float *frame0)
@@ -334,6 +388,8 @@ int mw_encoder_finish(mw_encoder *e)
     int err = MW_OK;
     if (e->nbuf)
         err = encode_buffered(e);
+    if (err >= 0)
+        err = collect(e, 0);
     if (err < 0)
         return err;
     mw_bytes b;

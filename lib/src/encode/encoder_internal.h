@@ -151,6 +151,54 @@ typedef struct mw_plan {
 int mw_enc_plan(const mw_encoder_settings *s, const mw_topology *t, const float *frames,
                 uint32_t n, double diag, int measure, mw_plan *plan);
 
+/* ---- encoder.c: one buffer of frames, planned then coded ---- */
+
+/* The frames buffered when a segment was full (or the input ended): what
+ * plan.c and segment.c make of them does not depend on the rest of the
+ * stream, so that with threads several are coded at once (threads.c). */
+typedef struct mw_enc_batch {
+    float *buf;           /* n frames, then the coder's rows; owned */
+    size_t rows;          /* rows allocated */
+    uint32_t n;
+    double diag;          /* of the box the stream had seen by then */
+    uint64_t start;       /* its first frame */
+    uint32_t index;       /* its first segment: known once the batches before are planned */
+    float *key;           /* 3 V: the header's key for segment 0, else room for one */
+    mw_plan plan;
+} mw_enc_batch;
+
+/* Plans b. MW_OK or MW_ENOMEM. */
+int mw_enc_batch_plan(const mw_encoder_settings *s, const mw_topology *t, int measure,
+                      mw_enc_batch *b);
+/* Codes the planned b with sc, packets to sink. MW_OK or MW_ENOMEM. */
+int mw_enc_batch_code(const mw_encoder_settings *s, mw_segenc *sc, mw_enc_batch *b,
+                      mw_packet_sink sink, void *sink_ctx);
+
+/* ---- threads.c ---- */
+
+/* Batches coded by worker threads (mw_encoder_settings.threads > 1) and
+ * by the calling thread while it waits, each with a segment coder of its
+ * own; their packets come out in stream order. */
+typedef struct mw_enc_pool mw_enc_pool;
+/* threads workers; the calling thread codes with sc (the encoder's own).
+ * The settings, mesh and sc must outlive the pool. MW_OK or MW_ENOMEM. */
+int mw_enc_pool_start(mw_enc_pool **out, const mw_encoder_settings *s, const mw_topology *t,
+                      int measure, mw_segenc *sc, unsigned threads);
+/* Codes the remaining batches and stops the workers; takes NULL; clears *pool. */
+void mw_enc_pool_stop(mw_enc_pool **pool);
+/* The batches that may be queued when one more is submitted. */
+unsigned mw_enc_pool_room(const mw_enc_pool *pool);
+/* Queues b (taken over: the caller forgets its buffer and key), its first
+ * segment numbered index when no batch is queued (else after theirs). At
+ * most mw_enc_pool_room batches may be queued. */
+void mw_enc_pool_submit(mw_enc_pool *pool, const mw_enc_batch *b, uint32_t index);
+/* Hands the packets of the coded batches at the head of the queue to sink,
+ * in order, and sets *next_index past their segments, waiting (and
+ * coding) until at most keep batches are queued. MW_OK, or the first
+ * error of a batch (the packets after it are dropped). */
+int mw_enc_pool_collect(mw_enc_pool *pool, unsigned keep, mw_packet_sink sink, void *sink_ctx,
+                        uint32_t *next_index);
+
 /* ---- quantiser.c ---- */
 
 /* The step of a node's packet: the base times its class's multiplier. */

@@ -52,6 +52,8 @@ static const char *bad_field(const mw_encoder_settings *s)
         return "levels";
     if (s->uniform_steps > 1)
         return "uniform_steps";
+    if (s->threads > MW_THREADS_MAX)
+        return "threads";
     return NULL;
 }
 
