@@ -21,6 +21,7 @@ unit_tests = {
   'truncation' : 'robustness',
   'dsp' : 'dsp',
   'dense' : 'robustness',
+  'threads' : 'threads',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
@@ -32,7 +33,7 @@ foreach name, suite : unit_tests
   # test_dense takes seconds (about 20 s under the sanitizers); a quadratic
   # setup step takes minutes there and hits its timeout.
   test(name, exe, suite : suite, env : test_env,
-    timeout : {'codec' : 900, 'dense' : 120}.get(name, 300),
+    timeout : {'codec' : 900, 'dense' : 120, 'threads' : 600}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 

@@ -321,15 +321,15 @@ MW_API int mw_decoder_open(mw_decoder **out, const mw_decoder_settings *s);
  * MW_EVERSION, MW_ELIMIT or MW_ENOMEM; after an error the decoder is still
  * usable and has dropped only that packet. With threads other than 1, a
  * packet after the header is taken in the background: the error returned
- * may be that of an earlier packet (the first not reported yet), and that
+ * may be that of an earlier packet (the oldest not reported yet), and that
  * of this one comes with a later call or mw_decoder_flush.
  */
 MW_API int mw_decoder_send_packet(mw_decoder *dec, const uint8_t *data, size_t size);
 
-/* Waits until every packet sent has been taken. Returns MW_OK, or the first
+/* Waits until every packet sent has been taken. Returns MW_OK, or the oldest
  * error of a packet taken in the background that no call has returned yet
- * (that packet was dropped, as mw_decoder_send_packet says). With threads 1
- * there is none: MW_OK. */
+ * (that packet was dropped, as mw_decoder_send_packet says); call it again
+ * until MW_OK for the others. With threads 1 there is none: MW_OK. */
 MW_API int mw_decoder_flush(mw_decoder *dec);
 
 /* Copies the header's description. MW_EAGAIN before a header has arrived. */

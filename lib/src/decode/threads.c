@@ -14,6 +14,9 @@
  * taken (a guess the taking checks anyway). */
 #define MAX_JOBS REF_SLOTS
 #define JOBS_PER_THREAD 2
+/* Errors kept for reporting; a stream that fails more often between two
+ * calls loses the latest (each call reports one). */
+#define MAX_ERRORS 64
 /* Layouts of the segments being planned (most streams use one or two). */
 #define POOL_LAYOUTS 2
 
@@ -67,7 +70,8 @@ struct mw_dec_pool {
     uint64_t head, tail;  /* queued: [head, tail), job s at jobs[s % pl->max_jobs] */
     uint64_t run;         /* the next one a worker takes */
     job *current;         /* the one being taken */
-    int err;              /* the first error not reported */
+    int errs[MAX_ERRORS]; /* errors not reported yet, oldest first */
+    unsigned nerrs;
     size_t job_bytes;     /* most bytes of values one job may hold */
     unsigned max_jobs;    /* queued at once */
     mw_layout layout[POOL_LAYOUTS];
@@ -280,6 +284,12 @@ static int plan_job(mw_dec_pool *pl, job *j)
 
 /* ---- taking, in order (the calling thread) ---- */
 
+static void keep_error(mw_dec_pool *pl, int err)
+{
+    if (err < 0 && pl->nerrs < MAX_ERRORS)
+        pl->errs[pl->nerrs++] = err;
+}
+
 /* Waiting for the packet to take, the calling thread decodes the next
  * queued one itself, with the decoder's own tables: it is one of the
  * threads. */
@@ -305,8 +315,7 @@ static void take_head(mw_dec_pool *pl)
     pl->current = j;
     int err = pl->take(pl->d, j->data, j->size);
     pl->current = NULL;
-    if (err < 0 && !pl->err)
-        pl->err = err;
+    keep_error(pl, err);
     /* Its slot keeps what it decoded until it is reused: later jobs may
      * still be reading their reference there. */
     if (j->dep)
@@ -325,8 +334,10 @@ static int head_ready(mw_dec_pool *pl)
 
 int mw_dec_pool_report(mw_dec_pool *pl)
 {
-    int err = pl->err;
-    pl->err = MW_OK;
+    if (!pl->nerrs)
+        return MW_OK;
+    int err = pl->errs[0];
+    memmove(pl->errs, pl->errs + 1, --pl->nerrs * sizeof(*pl->errs));
     return err;
 }
 
@@ -349,9 +360,7 @@ int mw_dec_pool_send(mw_dec_pool *pl, const uint8_t *data, size_t size)
     if (!ROOM(j, data, size)) {
         /* Not queued: taken now, in its turn. */
         mw_dec_pool_drain(pl);
-        int err = pl->take(pl->d, data, size);
-        if (err < 0 && !pl->err)
-            pl->err = err;
+        keep_error(pl, pl->take(pl->d, data, size));
         return mw_dec_pool_report(pl);
     }
     memcpy(j->data, data, size);

@@ -40,7 +40,7 @@ void mw_dec_pool_stop(mw_dec_pool **pool);
 int mw_dec_pool_send(mw_dec_pool *pool, const uint8_t *data, size_t size);
 /* Takes every queued packet; their errors wait for the next report. */
 void mw_dec_pool_drain(mw_dec_pool *pool);
-/* The first error of a packet taken that no call has returned yet, or
+/* The oldest error of a packet taken that no call has returned yet, or
  * MW_OK; forgets it. */
 int mw_dec_pool_report(mw_dec_pool *pool);
 
