@@ -113,7 +113,8 @@ enum
   PROP_0,
   PROP_STRATEGY,
   PROP_MAX_MEMORY,
-  PROP_MAX_ERRORS
+  PROP_MAX_ERRORS,
+  PROP_THREADS
 };
 
 /*
@@ -144,6 +145,7 @@ struct _GstMeshwaveDec
   GstMeshwaveDecStrategy strategy;
   guint64 max_memory;
   gint max_errors;
+  guint threads;
 
   /* Everything below is under lock. The sink's streaming thread feeds the
    * decoder; frames leave from it too, or, in play mode on a live
@@ -194,6 +196,7 @@ static const GstMeshField fields[] = {
   {PROP_STRATEGY, G_STRUCT_OFFSET (GstMeshwaveDec, strategy)},
   {PROP_MAX_MEMORY, G_STRUCT_OFFSET (GstMeshwaveDec, max_memory)},
   {PROP_MAX_ERRORS, G_STRUCT_OFFSET (GstMeshwaveDec, max_errors)},
+  {PROP_THREADS, G_STRUCT_OFFSET (GstMeshwaveDec, threads)},
   {0}
 };
 
@@ -317,6 +320,7 @@ open_decoder_locked (GstMeshwaveDec * self)
   ds.max_triangles = GST_MESH_MAX_TRIANGLES;
   GST_OBJECT_LOCK (self);
   ds.max_memory = self->max_memory;
+  ds.threads = self->threads;
   GST_OBJECT_UNLOCK (self);
   return mw_decoder_open (&self->dec, &ds) == MW_OK;
 }
@@ -747,6 +751,14 @@ start_stream (GstMeshwaveDec * self)
 
 /* ---- input ---- */
 
+/* What a packet the decoder rejected with err is reported as. */
+static Note
+note_of (int err)
+{
+  return err == MW_ELIMIT || err == MW_ENOMEM ? NOTE_LIMIT :
+      err == MW_EVERSION ? NOTE_VERSION : NOTE_CORRUPT;
+}
+
 static void
 post_note (GstMeshwaveDec * self, Note note, int err)
 {
@@ -854,8 +866,7 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
     GST_LOG_OBJECT (self, "packet before any header dropped");
     err = MW_OK;
   } else if (err != MW_OK) {
-    note = err == MW_ELIMIT || err == MW_ENOMEM ? NOTE_LIMIT :
-        err == MW_EVERSION ? NOTE_VERSION : NOTE_CORRUPT;
+    note = note_of (err);
     self->lost = TRUE;
     self->discont_out = TRUE;
   }
@@ -993,10 +1004,17 @@ gst_meshwave_dec_sink_event (GstPad * pad, GstObject * parent,
     case GST_EVENT_EOS:{
       gboolean no_header;
       gboolean use_task;
+      int late = MW_OK, e;
 
       g_mutex_lock (&self->lock);
-      if (self->dec)
+      if (self->dec) {
         mw_decoder_end (self->dec);
+        /* With threads: the last packets' errors, not reported yet. */
+        while ((e = mw_decoder_flush (self->dec)) < 0) {
+          late = e;
+          self->lost = TRUE;
+        }
+      }
       self->eos = TRUE;
       no_header = !self->have_header;
       use_task = self->use_task;
@@ -1010,6 +1028,8 @@ gst_meshwave_dec_sink_event (GstPad * pad, GstObject * parent,
       }
       g_mutex_unlock (&self->lock);
 
+      if (late < 0)
+        post_note (self, note_of (late), late);
       if (no_header)
         GST_ELEMENT_ERROR (self, STREAM, DECODE,
             ("No meshwave stream header before the end of the stream"),
@@ -1224,6 +1244,22 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
           -1, G_MAXINT, DEFAULT_MAX_ERRORS,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
+  /**
+   * GstMeshwaveDec:threads:
+   *
+   * Threads decoding packets: 0 takes one per core, 1 decodes each packet
+   * in the streaming thread as it arrives. The frames are the same at
+   * every count. With more than one, packets that arrive before the next
+   * frame is asked for (in play mode on a live pipeline, between two frame
+   * times) are decoded side by side; a packet found corrupt is then
+   * reported with a later one.
+   */
+  g_object_class_install_property (gobject_class, PROP_THREADS,
+      g_param_spec_uint ("threads", "Threads",
+          "Threads decoding packets (0 = one per core); the frames are the "
+          "same at every count", 0, MW_THREADS_MAX, 1,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -1260,6 +1296,7 @@ gst_meshwave_dec_init (GstMeshwaveDec * self)
   self->strategy = DEFAULT_STRATEGY;
   self->max_memory = DEFAULT_MAX_MEMORY;
   self->max_errors = DEFAULT_MAX_ERRORS;
+  self->threads = 1;
   self->pipeline_latency = GST_CLOCK_TIME_NONE;
   clear_all_locked (self);
 }

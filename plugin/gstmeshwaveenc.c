@@ -200,7 +200,8 @@ enum
   PROP_PACKET_SIZE,
   PROP_EFFORT,
   PROP_LEVELS,
-  PROP_UNIFORM_STEPS
+  PROP_UNIFORM_STEPS,
+  PROP_THREADS
 };
 
 typedef enum
@@ -237,6 +238,7 @@ struct _GstMeshwaveEnc
   guint effort;
   guint levels;
   gboolean uniform_steps;
+  guint threads;
 
   /* negotiated input, with the stream lock (object lock for the rate,
    * which the latency query reads) */
@@ -275,6 +277,7 @@ static const GstMeshField fields[] = {
   {PROP_EFFORT, G_STRUCT_OFFSET (GstMeshwaveEnc, effort)},
   {PROP_LEVELS, G_STRUCT_OFFSET (GstMeshwaveEnc, levels)},
   {PROP_UNIFORM_STEPS, G_STRUCT_OFFSET (GstMeshwaveEnc, uniform_steps)},
+  {PROP_THREADS, G_STRUCT_OFFSET (GstMeshwaveEnc, threads)},
   {0}
 };
 
@@ -385,6 +388,7 @@ fill_settings (GstMeshwaveEnc * self, mw_encoder_settings * s)
   s->effort = self->effort;
   s->levels = self->levels;
   s->uniform_steps = self->uniform_steps ? 1 : 0;
+  s->threads = self->threads;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -1019,6 +1023,20 @@ gst_meshwave_enc_class_init (GstMeshwaveEncClass * klass)
       g_param_spec_boolean ("uniform-steps", "Uniform steps",
           "One quantiser step a segment instead of coarser where the motion "
           "is busy and finer where it is calm", FALSE, flags));
+  /**
+   * GstMeshwaveEnc:threads:
+   *
+   * Threads coding segments side by side: 0 takes one per core, 1 codes
+   * each segment in the streaming thread when its last frame arrives. The
+   * stream is the same at every count. With more than one, a segment is
+   * coded while the next one's frames come in, and its packets are pushed
+   * with a later buffer once it is coded (all of them at EOS); with
+   * segment 0 there is one segment, coded by one thread.
+   */
+  g_object_class_install_property (gobject_class, PROP_THREADS,
+      g_param_spec_uint ("threads", "Threads",
+          "Threads coding segments side by side (0 = one per core); the "
+          "stream is the same at every count", 0, MW_THREADS_MAX, 1, flags));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -1058,6 +1076,7 @@ gst_meshwave_enc_init (GstMeshwaveEnc * self)
   self->order = DEFAULT_ORDER;
   self->segment = DEFAULT_SEGMENT;
   self->packet_size = DEFAULT_PACKET_SIZE;
+  self->threads = 1;
   self->fps_n = 0;
   self->fps_d = 1;
   self->ts_base = GST_CLOCK_TIME_NONE;
