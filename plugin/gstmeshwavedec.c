@@ -38,6 +38,13 @@
  * decoder drops everything but the header and starts again at the next
  * sync point; frames before the segment start are not pushed.
  *
+ * With #GstMeshwaveDec:threads above 1 (0: one per core), the packets that
+ * arrive before the next frame is asked for are decoded side by side: in
+ * play mode on a live pipeline, those between two frame times; in wait
+ * mode a frame is asked for after every packet, so there is little to
+ * share. The frames are the same at every thread count; a packet found
+ * corrupt is reported with a later one.
+ *
  * ## Example pipeline
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! meshwaveparse ! meshwavedec ! \

@@ -34,6 +34,12 @@
  * A flushing seek upstream (FLUSH_STOP) ends the current stream: the next
  * frame starts a new one, with a new header.
  *
+ * With #GstMeshwaveEnc:threads above 1 (0: one per core), segments are
+ * coded side by side: a full segment goes to a worker thread and the next
+ * one's frames keep coming in meanwhile; its packets are pushed with a
+ * later buffer once it is coded, and the rest at EOS. The stream is the
+ * same at every thread count.
+ *
  * ## Example pipeline
  * |[
  * gst-launch-1.0 meshtestsrc pattern=cloth num-buffers=400 ! meshwaveenc ! \
