@@ -292,8 +292,9 @@ static void run_config(const bench_input *in, const bench_config *c, const bench
     r->dec_s = median(td, runs);
     r->enc_wall_s = median(te + runs, runs);
     r->dec_wall_s = median(td + runs, runs);
-    r->enc_mvfps = vf / r->enc_s / 1e6;
-    r->dec_mvfps = vf / r->dec_s / 1e6;
+    /* Threads share the work out: only the wall clock shows what they gain. */
+    r->enc_mvfps = vf / (o->threads != 1 ? r->enc_wall_s : r->enc_s) / 1e6;
+    r->dec_mvfps = vf / (o->threads != 1 ? r->dec_wall_s : r->dec_s) / 1e6;
     r->ok = 1;
 out:
     hwm = status_kib("VmHWM:");
@@ -403,6 +404,8 @@ static void usage(FILE *f)
 "  --levels N            meshwave wavelet levels per segment, 1..16 (default: each\n"
 "                        profile's own)\n"
 "  --uniform-steps       meshwave: one quantiser step a segment, not varying along time\n"
+"  --threads N           meshwave encoder and decoder threads, 0 = one per core (default 1);\n"
+"                        other than 1, every codec's speed is from wall-clock time\n"
 "  --zstd-level N        zstd level (default 19)\n"
 "  --zstd-level-large N  zstd level on inputs above --large-mib of float32 (default 9)\n"
 "  --large-mib M         (default 64)\n"
@@ -554,7 +557,11 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
                         extra);
                 else
                     ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g%s", o->rmse[i], extra);
+                if (o->threads != 1)
+                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
+                             ", %u threads", o->threads);
                 if (n > before) {
+                    out[n - 1].threads = o->threads;
                     out[n - 1].segment = o->segment;
                     out[n - 1].levels = o->levels;
                     out[n - 1].uniform_steps = o->uniform_steps;
@@ -674,6 +681,7 @@ int main(int argc, char **argv)
     bench_options o;
     memset(&o, 0, sizeof o);
     o.runs = 3;
+    o.threads = 1;
     o.fork = 1;
     o.verbose = 1;
     o.startup_s = 1.0;
@@ -814,6 +822,11 @@ int main(int argc, char **argv)
             o.levels = (uint32_t)n;
         } else if (!strcmp(a, "--uniform-steps")) {
             o.uniform_steps = 1;
+        } else if (!strcmp(a, "--threads")) {
+            NEED_VALUE();
+            if (parse_uint(v, 0, MW_THREADS_MAX, &n))
+                BAD_VALUE();
+            o.threads = (uint32_t)n;
         } else if (!strcmp(a, "--startup")) {
             NEED_VALUE();
             char *end;

@@ -63,6 +63,7 @@ typedef struct bench_config {
     uint32_t segment;       /* meshwave segment frames; 0 = the whole animation */
     uint32_t levels;        /* meshwave wavelet levels; 0 = the profile's */
     int uniform_steps;      /* meshwave: one quantiser step a segment */
+    uint32_t threads;       /* meshwave encoder and decoder threads; 1 = the caller's alone */
 } bench_config;
 
 typedef void (*bench_frame_fn)(void *user, uint64_t frame, const float *xyz);
@@ -156,6 +157,7 @@ typedef struct bench_options {
     uint32_t segment;           /* meshwave segment frames; 0 = the whole animation */
     uint32_t levels;            /* meshwave wavelet levels; 0 = the profile's */
     int uniform_steps;          /* meshwave: one quantiser step a segment */
+    uint32_t threads;           /* meshwave threads (1); other than 1, speeds are wall-clock */
     const char *codecs;         /* NULL: all */
     double rmse[32]; int n_rmse;
     double keep[32]; int n_keep;

@@ -57,6 +57,7 @@ static int settings_for(const bench_config *c, const bench_input *in, mw_encoder
     if (c->levels)
         s->levels = c->levels;
     s->uniform_steps = (uint32_t)c->uniform_steps;
+    s->threads = c->threads;
     if (c->codec == &bench_codec_meshwave_effort1)
         s->effort = 1;
     fps_ratio(in->fps, &s->fps_num, &s->fps_den);
@@ -148,11 +149,15 @@ static int pull_frames(mw_decoder *dec, float *xyz, bench_decode *d, uint64_t *n
     }
 }
 
+/* Packets sent between two asks for frames when the decoder has threads. */
+#define BATCH_PACKETS 8
+
 static int mw_decode(void *state, const bench_config *c, const bench_input *in,
                      const bench_stream *s, bench_decode *d, char *err, size_t errlen)
 {
     mw_decoder_settings ds;
     mw_decoder_default_settings(&ds);
+    ds.threads = c->threads;
     mw_decoder *dec = NULL;
     int e = mw_decoder_open(&dec, &ds);
     if (e < 0) {
@@ -178,6 +183,9 @@ static int mw_decode(void *state, const bench_config *c, const bench_input *in,
             if (fc < s->unit_frames[i]) /* the encoder promised more */
                 d->schedule_mismatch++;
         }
+        /* With threads, a few packets at a time, for them to decode side by side. */
+        if (c->threads != 1 && !d->check_schedule && (i + 1) % BATCH_PACKETS)
+            continue;
         e = pull_frames(dec, xyz, d, &next, err, errlen);
         if (e != MW_EAGAIN && e != MW_EEOF)
             goto done;

@@ -76,9 +76,14 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
     fprintf(f, "- machine: %s; every codec on one thread\n", machine);
     fprintf(f, "- meshwave %s (format %d); peers: %s\n", mw_version_string(), MW_FORMAT_VERSION,
             bench_peer_versions());
-    fprintf(f, "- timings: CPU time (user + system) of one thread, median of %d run%s; startup delay %.3g s for the stall-free rate; "
-               "time to frame 0 at %.6g kbit/s\n\n",
-            o->runs, o->runs == 1 ? "" : "s", o->startup_s, o->bandwidth_kbps);
+    if (o->threads != 1)
+        fprintf(f, "- timings: wall-clock time, meshwave with --threads %u, median of %d run%s; "
+                   "startup delay %.3g s for the stall-free rate; time to frame 0 at %.6g kbit/s\n\n",
+                o->threads, o->runs, o->runs == 1 ? "" : "s", o->startup_s, o->bandwidth_kbps);
+    else
+        fprintf(f, "- timings: CPU time (user + system) of one thread, median of %d run%s; startup delay %.3g s for the stall-free rate; "
+                   "time to frame 0 at %.6g kbit/s\n\n",
+                o->runs, o->runs == 1 ? "" : "s", o->startup_s, o->bandwidth_kbps);
 
     const char *names[32];
     size_t nn = codec_names(rep, names, 32);
