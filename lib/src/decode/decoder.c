@@ -151,10 +151,18 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
     d->header_size = size;
     if ((err = mw_header_read(d->header_bytes, size, &d->h)) < 0 ||
         (err = mw_topology_read(d->h.topology, d->h.topology_size, h.nv, h.nt, d->tris)) < 0 ||
-        (err = mw_topology_build(&d->topo, h.nv, d->tris, h.nt)) < 0 ||
-        (err = mw_coeftables_build(&d->ctab, &d->topo)) < 0) {
+        (err = mw_topology_build(&d->topo, h.nv, d->tris, h.nt)) < 0) {
         drop_header(d);
         return err == MW_EINVAL ? MW_ECORRUPT : err;
+    }
+    /* The workers build their tables while this thread builds its own and
+     * reads the key. Without workers (none would start) it decodes as with
+     * threads 1. */
+    if (d->threads > 1 && mw_dec_pool_start(&d->pool, d, d->threads - 1, take_one) < 0)
+        d->pool = NULL;
+    if ((err = mw_coeftables_build(&d->ctab, &d->topo)) < 0) {
+        drop_header(d);
+        return err;
     }
     mw_reader r;
     mw_reader_init(&r, d->h.key, d->h.key_size);
@@ -170,9 +178,6 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
             return MW_ENOMEM;
         }
     }
-    /* Without workers (none would start) it decodes as with threads 1. */
-    if (d->threads > 1 && mw_dec_pool_start(&d->pool, d, d->threads - 1, take_one) < 0)
-        d->pool = NULL;
     d->have_header = 1;
     return MW_OK;
 }
