@@ -62,4 +62,18 @@ for k in 3 4 5 6 7 8 9; do
     [ "$n" -ge "$prev" ] || fail "wait at $k/10 gives $n frames, fewer than $prev before"
     prev=$n
 done
+
+# Threads change nothing: the same files from whole and truncated streams,
+# waiting and playing, and the same stream from the encoder (in segments).
+for t in 2 0; do
+    run 0 "$MW" decode "$T/cloth.mwv" -o "$T/full-t$t.pc2" --threads $t
+    cmp -s "$T/full-t$t.pc2" "$T/full.pc2" || fail "--threads $t: the full decode differs"
+    run 0 "$MW" decode "$T/cloth.mwv" -o "$T/wait-t$t.pc2" --truncate $HALF --threads $t
+    cmp -s "$T/wait-t$t.pc2" "$T/wait.pc2" || fail "--threads $t: the truncated wait decode differs"
+    run 0 "$MW" decode "$T/cloth.mwv" -o "$T/play-t$t.pc2" --truncate $HALF --strategy play --threads $t
+    cmp -s "$T/play-t$t.pc2" "$T/play.pc2" || fail "--threads $t: the truncated play decode differs"
+done
+run 0 "$MW" encode "$T/cloth.pc2" -o "$T/seg.mwv" --segment 40
+run 0 "$MW" encode "$T/cloth.pc2" -o "$T/seg-t2.mwv" --segment 40 --threads 2
+cmp -s "$T/seg.mwv" "$T/seg-t2.mwv" || fail "encode --threads 2: another stream"
 echo ok

@@ -34,6 +34,8 @@ usage_error decode "$T/in.mwv"
 usage_error decode "$T/in.mwv" -o "$T/out.pc2" --truncate 12k
 usage_error decode "$T/in.mwv" -o "$T/out.pc2" --truncate -1
 usage_error decode "$T/in.mwv" -o "$T/out.pc2" --strategy later
+usage_error decode "$T/in.mwv" -o "$T/out.pc2" --threads 65
+usage_error encode "$T/in.pc2" -o "$T/out.mwv" --threads -1
 usage_error decode "$T/in.mwv" -o "$T/out.mwv"
 usage_error decode "$T/in.mwv" -o "$T/out.xyz"
 usage_error decode "$T/in.mwv" -o "$T/out-%d-%d.obj"
