@@ -8,6 +8,7 @@ lib_sources = files(
   'src/common/bigbuf.c',       # large work buffers (huge pages where offered)
   'src/common/packet.c',       # packet syntax
   'src/common/slab.c',         # pools of equal blocks cut from big slabs
+  'src/common/workers.c',      # worker threads for the encoder's and decoder's pools
   'src/dsp/dsp.c',             # the hot loops' table: C versions, then SIMD twins
   'src/dsp/cpu.c',             # what the CPU offers them
   'src/dsp/x86.c',             # the AVX2 and AVX-512 twins

@@ -1,10 +1,10 @@
 #include "decode/threads.h"
 
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "common/packet.h"
+#include "common/workers.h"
 #include "decode/refs.h"
 #include "entropy/coefcode.h"
 
@@ -61,11 +61,7 @@ typedef struct job {
 struct mw_dec_pool {
     mw_decoder *d;
     mw_dec_take_fn take;
-    pthread_mutex_t lock;
-    pthread_cond_t cond;  /* any change of a job's state; one is enough for a few threads */
-    pthread_t *tid;
-    unsigned nthreads;
-    int quit;
+    mw_workers w;
     job jobs[MAX_JOBS];
     uint64_t head, tail;  /* queued: [head, tail), job s at jobs[s % pl->max_jobs] */
     uint64_t run;         /* the next one a worker takes */
@@ -92,10 +88,10 @@ static int job_sink(void *opaque, uint32_t k, const int32_t *q)
     j->nz[k] = q != NULL;
     j->done = k + 1;
     if (k == j->last0) {
-        pthread_mutex_lock(&j->pool->lock);
+        pthread_mutex_lock(&j->pool->w.lock);
         j->ref_ready = 1;
-        pthread_cond_broadcast(&j->pool->cond);
-        pthread_mutex_unlock(&j->pool->lock);
+        pthread_cond_broadcast(&j->pool->w.cond);
+        pthread_mutex_unlock(&j->pool->w.lock);
     }
     return MW_OK;
 }
@@ -105,11 +101,11 @@ static int job_sink(void *opaque, uint32_t k, const int32_t *q)
 static int take_dep_ref(mw_dec_pool *pl, job *j)
 {
     job *o = j->dep;
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     while (!o->ref_ready && o->state != JOB_DONE)
-        pthread_cond_wait(&pl->cond, &pl->lock);
+        pthread_cond_wait(&pl->w.cond, &pl->w.lock);
     int ok = o->ref_ready;
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
     if (ok) {
         j->ref = o->q + (size_t)o->last0 * o->vals + (size_t)(j->p.vtx_first - o->p.vtx_first) * 3;
         if (o->p.vtx_first == j->p.vtx_first && o->p.vtx_count == j->p.vtx_count)
@@ -139,22 +135,18 @@ static void *worker(void *arg)
     mw_coeftables *tab = NULL;
     if (mw_coeftables_build(&tab, &pl->d->topo) < 0)
         tab = NULL;
-    pthread_mutex_lock(&pl->lock);
-    for (;;) {
-        while (!pl->quit && pl->run == pl->tail)
-            pthread_cond_wait(&pl->cond, &pl->lock);
-        if (pl->quit)
-            break;
+    pthread_mutex_lock(&pl->w.lock);
+    while (mw_workers_wait(&pl->w, &pl->run, &pl->tail)) {
         job *j = &pl->jobs[pl->run++ % pl->max_jobs];
         j->state = JOB_RUNNING;
-        pthread_mutex_unlock(&pl->lock);
+        pthread_mutex_unlock(&pl->w.lock);
         if (j->ahead)
             job_decode(pl, j, tab);
-        pthread_mutex_lock(&pl->lock);
+        pthread_mutex_lock(&pl->w.lock);
         j->state = JOB_DONE;
-        pthread_cond_broadcast(&pl->cond);
+        pthread_cond_broadcast(&pl->w.cond);
     }
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
     mw_coeftables_free(&tab);
     return NULL;
 }
@@ -296,22 +288,22 @@ static void keep_error(mw_dec_pool *pl, int err)
 static void take_head(mw_dec_pool *pl)
 {
     job *j = &pl->jobs[pl->head % pl->max_jobs];
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     while (j->state != JOB_DONE) {
         if (pl->run == pl->tail) {
-            pthread_cond_wait(&pl->cond, &pl->lock);
+            pthread_cond_wait(&pl->w.cond, &pl->w.lock);
             continue;
         }
         job *o = &pl->jobs[pl->run++ % pl->max_jobs];
         o->state = JOB_RUNNING;
-        pthread_mutex_unlock(&pl->lock);
+        pthread_mutex_unlock(&pl->w.lock);
         if (o->ahead)
             job_decode(pl, o, pl->d->ctab);
-        pthread_mutex_lock(&pl->lock);
+        pthread_mutex_lock(&pl->w.lock);
         o->state = JOB_DONE;
-        pthread_cond_broadcast(&pl->cond);
+        pthread_cond_broadcast(&pl->w.cond);
     }
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
     pl->current = j;
     int err = pl->take(pl->d, j->data, j->size);
     pl->current = NULL;
@@ -326,9 +318,9 @@ static void take_head(mw_dec_pool *pl)
 static int head_ready(mw_dec_pool *pl)
 {
     job *j = &pl->jobs[pl->head % pl->max_jobs];
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     int ready = j->state == JOB_DONE;
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
     return ready;
 }
 
@@ -370,11 +362,11 @@ int mw_dec_pool_send(mw_dec_pool *pl, const uint8_t *data, size_t size)
         j->dep = NULL;
     if (j->dep)
         j->dep->readers++; /* the calling thread's alone, as head and tail are */
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     j->state = JOB_QUEUED;
     pl->tail++;
-    pthread_cond_broadcast(&pl->cond);
-    pthread_mutex_unlock(&pl->lock);
+    pthread_cond_broadcast(&pl->w.cond);
+    pthread_mutex_unlock(&pl->w.lock);
     return mw_dec_pool_report(pl);
 }
 
@@ -412,19 +404,11 @@ void mw_dec_pool_stop(mw_dec_pool **ppl)
         return;
     mw_dec_pool *pl = *ppl;
     mw_dec_pool_drain(pl);
-    pthread_mutex_lock(&pl->lock);
-    pl->quit = 1;
-    pthread_cond_broadcast(&pl->cond);
-    pthread_mutex_unlock(&pl->lock);
-    for (unsigned i = 0; i < pl->nthreads; i++)
-        pthread_join(pl->tid[i], NULL);
+    mw_workers_stop(&pl->w);
     for (unsigned i = 0; i < POOL_LAYOUTS; i++)
         mw_layout_free(&pl->layout[i]);
     for (unsigned i = 0; i < MAX_JOBS; i++)
         job_free(&pl->jobs[i]);
-    pthread_cond_destroy(&pl->cond);
-    pthread_mutex_destroy(&pl->lock);
-    free(pl->tid);
     free(pl);
     *ppl = NULL;
 }
@@ -441,23 +425,8 @@ int mw_dec_pool_start(mw_dec_pool **out, mw_decoder *d, unsigned threads, mw_dec
     pl->job_bytes = (size_t)(d->s.max_memory / 4 / MAX_JOBS);
     pl->max_jobs = (threads + 1) * JOBS_PER_THREAD < MAX_JOBS ? (threads + 1) * JOBS_PER_THREAD
                                                               : MAX_JOBS;
-    pl->tid = malloc(threads * sizeof(*pl->tid));
-    if (!pl->tid || pthread_mutex_init(&pl->lock, NULL) != 0) {
-        free(pl->tid);
+    if (mw_workers_start(&pl->w, threads, worker, pl) < 0) {
         free(pl);
-        return MW_ENOMEM;
-    }
-    if (pthread_cond_init(&pl->cond, NULL) != 0) {
-        pthread_mutex_destroy(&pl->lock);
-        free(pl->tid);
-        free(pl);
-        return MW_ENOMEM;
-    }
-    for (; pl->nthreads < threads; pl->nthreads++)
-        if (pthread_create(&pl->tid[pl->nthreads], NULL, worker, pl) != 0)
-            break;
-    if (!pl->nthreads) {
-        mw_dec_pool_stop(&pl);
         return MW_ENOMEM;
     }
     *out = pl;

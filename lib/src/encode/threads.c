@@ -6,10 +6,10 @@
  * kept with their batch and handed out in stream order, so the stream is
  * the one the calling thread alone would write.
  */
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/workers.h"
 #include "encode/encoder_internal.h"
 
 typedef enum ejob_state { EJOB_QUEUED, EJOB_RUNNING, EJOB_DONE } ejob_state;
@@ -31,11 +31,7 @@ struct mw_enc_pool {
     const mw_topology *t;
     int measure;
     mw_segenc *sc;        /* the calling thread's */
-    pthread_mutex_t lock;
-    pthread_cond_t cond;
-    pthread_t *tid;
-    unsigned nthreads;
-    int quit;
+    mw_workers w;
     ejob *jobs;
     unsigned max_jobs;
     uint64_t head, tail, run;
@@ -79,24 +75,24 @@ static void number(mw_enc_pool *pl)
 static void run_job(mw_enc_pool *pl, ejob *j, mw_segenc *sc)
 {
     j->state = EJOB_RUNNING;
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
     j->err = sc ? mw_enc_batch_plan(pl->s, pl->t, pl->measure, &j->b) : MW_ENOMEM;
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     /* A batch that failed still numbers the ones after it (its error stops
      * the encoder when it is collected). */
     if (j->err < 0)
         j->b.plan.parts = 1;
     j->planned = 1;
     number(pl);
-    pthread_cond_broadcast(&pl->cond);
+    pthread_cond_broadcast(&pl->w.cond);
     while (!j->index_known)
-        pthread_cond_wait(&pl->cond, &pl->lock);
-    pthread_mutex_unlock(&pl->lock);
+        pthread_cond_wait(&pl->w.cond, &pl->w.lock);
+    pthread_mutex_unlock(&pl->w.lock);
     if (j->err >= 0)
         j->err = mw_enc_batch_code(pl->s, sc, &j->b, keep_packet, j);
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     j->state = EJOB_DONE;
-    pthread_cond_broadcast(&pl->cond);
+    pthread_cond_broadcast(&pl->w.cond);
 }
 
 static void *worker(void *arg)
@@ -108,15 +104,10 @@ static void *worker(void *arg)
     mw_segenc sc, *psc = NULL;
     if (mw_coeftables_build(&tab, pl->t) >= 0 && mw_segenc_init(&sc, pl->s, pl->t, tab) >= 0)
         psc = &sc;
-    pthread_mutex_lock(&pl->lock);
-    for (;;) {
-        while (!pl->quit && pl->run == pl->tail)
-            pthread_cond_wait(&pl->cond, &pl->lock);
-        if (pl->quit)
-            break;
+    pthread_mutex_lock(&pl->w.lock);
+    while (mw_workers_wait(&pl->w, &pl->run, &pl->tail))
         run_job(pl, &pl->jobs[pl->run++ % pl->max_jobs], psc);
-    }
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
     if (psc)
         mw_segenc_free(psc);
     mw_coeftables_free(&tab);
@@ -128,14 +119,14 @@ static void *worker(void *arg)
 static void wait_head(mw_enc_pool *pl)
 {
     ejob *j = &pl->jobs[pl->head % pl->max_jobs];
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     while (j->state != EJOB_DONE) {
         if (pl->run < pl->tail)
             run_job(pl, &pl->jobs[pl->run++ % pl->max_jobs], pl->sc);
         else
-            pthread_cond_wait(&pl->cond, &pl->lock);
+            pthread_cond_wait(&pl->w.cond, &pl->w.lock);
     }
-    pthread_mutex_unlock(&pl->lock);
+    pthread_mutex_unlock(&pl->w.lock);
 }
 
 static void job_release(ejob *j, size_t from)
@@ -158,9 +149,9 @@ int mw_enc_pool_collect(mw_enc_pool *pl, unsigned keep, mw_packet_sink sink, voi
         if (pl->tail - pl->head > keep) {
             wait_head(pl);
         } else {
-            pthread_mutex_lock(&pl->lock);
+            pthread_mutex_lock(&pl->w.lock);
             int done = j->state == EJOB_DONE;
-            pthread_mutex_unlock(&pl->lock);
+            pthread_mutex_unlock(&pl->w.lock);
             if (!done)
                 break;
         }
@@ -185,7 +176,7 @@ void mw_enc_pool_submit(mw_enc_pool *pl, const mw_enc_batch *b, uint32_t index)
 {
     ejob *j = &pl->jobs[pl->tail % pl->max_jobs];
     j->b = *b;
-    pthread_mutex_lock(&pl->lock);
+    pthread_mutex_lock(&pl->w.lock);
     j->state = EJOB_QUEUED;
     if (pl->head == pl->tail) {
         j->b.index = index;
@@ -193,8 +184,8 @@ void mw_enc_pool_submit(mw_enc_pool *pl, const mw_enc_batch *b, uint32_t index)
     }
     pl->tail++;
     number(pl);
-    pthread_cond_broadcast(&pl->cond);
-    pthread_mutex_unlock(&pl->lock);
+    pthread_cond_broadcast(&pl->w.cond);
+    pthread_mutex_unlock(&pl->w.lock);
 }
 
 void mw_enc_pool_stop(mw_enc_pool **ppl)
@@ -206,15 +197,7 @@ void mw_enc_pool_stop(mw_enc_pool **ppl)
         wait_head(pl);
         job_release(&pl->jobs[pl->head++ % pl->max_jobs], 0);
     }
-    pthread_mutex_lock(&pl->lock);
-    pl->quit = 1;
-    pthread_cond_broadcast(&pl->cond);
-    pthread_mutex_unlock(&pl->lock);
-    for (unsigned i = 0; i < pl->nthreads; i++)
-        pthread_join(pl->tid[i], NULL);
-    pthread_cond_destroy(&pl->cond);
-    pthread_mutex_destroy(&pl->lock);
-    free(pl->tid);
+    mw_workers_stop(&pl->w);
     free(pl->jobs);
     free(pl);
     *ppl = NULL;
@@ -233,23 +216,11 @@ int mw_enc_pool_start(mw_enc_pool **out, const mw_encoder_settings *s, const mw_
     pl->sc = sc;
     pl->max_jobs = threads + 1; /* one a thread: each holds a segment's frames */
     pl->jobs = calloc(pl->max_jobs, sizeof(*pl->jobs));
-    pl->tid = malloc(threads * sizeof(*pl->tid));
-    if (!pl->jobs || !pl->tid || pthread_mutex_init(&pl->lock, NULL) != 0) {
+    if (!pl->jobs || mw_workers_start(&pl->w, threads, worker, pl) < 0) {
         free(pl->jobs);
-        free(pl->tid);
         free(pl);
         return MW_ENOMEM;
     }
-    if (pthread_cond_init(&pl->cond, NULL) != 0) {
-        pthread_mutex_destroy(&pl->lock);
-        free(pl->jobs);
-        free(pl->tid);
-        free(pl);
-        return MW_ENOMEM;
-    }
-    for (; pl->nthreads < threads; pl->nthreads++)
-        if (pthread_create(&pl->tid[pl->nthreads], NULL, worker, pl) != 0)
-            break;
     *out = pl;
     return MW_OK;
 }
