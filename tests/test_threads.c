@@ -241,6 +241,22 @@ static void run_input(const mw_anim *a, const mw_encoder_settings *base, const c
     pktlist_free(&ref);
 }
 
+/* An encoder closed while batches are queued and being coded drops them:
+ * no leak and no hang (the sanitizer build checks). */
+static void close_early(const mw_anim *a)
+{
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.segment_frames = 8;
+    s.threads = 3;
+    mw_encoder *enc = NULL;
+    CHECK(mw_encoder_open(&enc, &s, a->num_vertices, a->triangles, a->num_triangles) == MW_OK);
+    for (uint32_t f = 0; enc && f < a->num_frames; f++)
+        CHECK(mw_encoder_send_frame(enc, a->positions + (size_t)f * a->num_vertices * 3) >= 0);
+    mw_encoder_close(&enc);
+    CHECK(enc == NULL);
+}
+
 int main(void)
 {
     mw_anim cloth;
@@ -260,6 +276,7 @@ int main(void)
     s.segment_frames = 16;
     s.effort = 1;
     run_input(&cloth, &s, "cloth 48 frames segment 16 effort 1");
+    close_early(&cloth);
     mw_anim_free(&cloth);
 
     const char *dir = check_data_dir();

@@ -184,7 +184,8 @@ typedef struct mw_enc_pool mw_enc_pool;
  * The settings, mesh and sc must outlive the pool. MW_OK or MW_ENOMEM. */
 int mw_enc_pool_start(mw_enc_pool **out, const mw_encoder_settings *s, const mw_topology *t,
                       int measure, mw_segenc *sc, unsigned threads);
-/* Codes the remaining batches and stops the workers; takes NULL; clears *pool. */
+/* Drops the batches not taken yet, waits for those being coded and stops
+ * the workers; takes NULL; clears *pool. */
 void mw_enc_pool_stop(mw_enc_pool **pool);
 /* The batches that may be queued when one more is submitted. */
 unsigned mw_enc_pool_room(const mw_enc_pool *pool);

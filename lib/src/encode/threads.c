@@ -193,6 +193,12 @@ void mw_enc_pool_stop(mw_enc_pool **ppl)
     if (!ppl || !*ppl)
         return;
     mw_enc_pool *pl = *ppl;
+    /* The batches no thread has taken are dropped (nothing will collect
+     * them); those being coded finish. */
+    pthread_mutex_lock(&pl->w.lock);
+    while (pl->run < pl->tail)
+        pl->jobs[pl->run++ % pl->max_jobs].state = EJOB_DONE;
+    pthread_mutex_unlock(&pl->w.lock);
     while (pl->head < pl->tail) {
         wait_head(pl);
         job_release(&pl->jobs[pl->head++ % pl->max_jobs], 0);
