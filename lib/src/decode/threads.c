@@ -117,14 +117,28 @@ static int take_dep_ref(mw_dec_pool *pl, job *j)
 static void job_decode(mw_dec_pool *pl, job *j, mw_coeftables *tab)
 {
     const mw_decoder *d = pl->d;
-    j->valid = !j->dep || take_dep_ref(pl, j);
-    if (!j->valid || !tab)
+    /* Without tables nothing is decoded ahead: the taking decodes it. */
+    j->valid = tab && (!j->dep || take_dep_ref(pl, j));
+    if (!j->valid)
         return;
     mw_coefblock blk = {.level = j->level, .count = j->p.node_count, .r0 = j->p.vtx_first,
                         .nvr = j->p.vtx_count, .version = d->h.version, .ref = j->ref,
                         .ref_res = j->ref_res, .last0_res = j->res};
     j->err = mw_coef_read(j->p.body, j->p.body_size, d->h.profile, &d->topo, tab, &blk, job_sink,
                           j);
+}
+
+/* Runs the next queued job; the lock is held on entry and on return. */
+static void run_next(mw_dec_pool *pl, mw_coeftables *tab)
+{
+    job *j = &pl->jobs[pl->run++ % pl->max_jobs];
+    j->state = JOB_RUNNING;
+    pthread_mutex_unlock(&pl->w.lock);
+    if (j->ahead)
+        job_decode(pl, j, tab);
+    pthread_mutex_lock(&pl->w.lock);
+    j->state = JOB_DONE;
+    pthread_cond_broadcast(&pl->w.cond);
 }
 
 static void *worker(void *arg)
@@ -136,16 +150,8 @@ static void *worker(void *arg)
     if (mw_coeftables_build(&tab, &pl->d->topo) < 0)
         tab = NULL;
     pthread_mutex_lock(&pl->w.lock);
-    while (mw_workers_wait(&pl->w, &pl->run, &pl->tail)) {
-        job *j = &pl->jobs[pl->run++ % pl->max_jobs];
-        j->state = JOB_RUNNING;
-        pthread_mutex_unlock(&pl->w.lock);
-        if (j->ahead)
-            job_decode(pl, j, tab);
-        pthread_mutex_lock(&pl->w.lock);
-        j->state = JOB_DONE;
-        pthread_cond_broadcast(&pl->w.cond);
-    }
+    while (mw_workers_wait(&pl->w, &pl->run, &pl->tail))
+        run_next(pl, tab);
     pthread_mutex_unlock(&pl->w.lock);
     mw_coeftables_free(&tab);
     return NULL;
@@ -290,18 +296,10 @@ static void take_head(mw_dec_pool *pl)
     job *j = &pl->jobs[pl->head % pl->max_jobs];
     pthread_mutex_lock(&pl->w.lock);
     while (j->state != JOB_DONE) {
-        if (pl->run == pl->tail) {
+        if (pl->run < pl->tail)
+            run_next(pl, pl->d->ctab);
+        else
             pthread_cond_wait(&pl->w.cond, &pl->w.lock);
-            continue;
-        }
-        job *o = &pl->jobs[pl->run++ % pl->max_jobs];
-        o->state = JOB_RUNNING;
-        pthread_mutex_unlock(&pl->w.lock);
-        if (o->ahead)
-            job_decode(pl, o, pl->d->ctab);
-        pthread_mutex_lock(&pl->w.lock);
-        o->state = JOB_DONE;
-        pthread_cond_broadcast(&pl->w.cond);
     }
     pthread_mutex_unlock(&pl->w.lock);
     pl->current = j;
