@@ -37,6 +37,7 @@ lib_sources = files(
   'src/decode/vmask.c',        # bitmaps of vertex positions received
   'src/decode/synth.c',        # a frame summed from its nodes
   'src/decode/threads.c',      # packets decoded ahead by worker threads
+  'src/decode/conceal.c',      # predictions for what was lost
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',
   'src/io/meshio_mdd.c',

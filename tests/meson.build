@@ -22,6 +22,7 @@ unit_tests = {
   'dsp' : 'dsp',
   'dense' : 'robustness',
   'threads' : 'threads',
+  'conceal' : 'codec',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
