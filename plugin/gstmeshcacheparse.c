@@ -22,7 +22,9 @@
  * announce, with finite, non-decreasing times. The parser is at rank
  * primary, so decodebin and gst-play-1.0 play a point cache.
  * A seek with a negative rate is refused (reverse playback is not
- * supported).
+ * supported). Every frame is a sync point: a KEY_UNIT seek starts the
+ * segment at the start of the frame that holds the target (SNAP_AFTER: the
+ * next frame, SNAP_NEAREST: the nearer).
  * #GstMeshCacheParse:format forces one. The frame rate comes from the MDD
  * sample times when they are uniform, else from #GstMeshCacheParse:framerate;
  * PC2 files do not record one. Timestamps are frame number times frame
@@ -33,7 +35,7 @@
  *
  * ## Example launch line
  * |[
- * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology=cow.obj ! \
+ * gst-launch-1.0 filesrc location=cow.pc2 ! meshcacheparse topology-location=cow.obj ! \
  *     meshrender ! videoconvert ! autovideosink
  * ]| Plays the cow animation.
  * |[
@@ -122,9 +124,10 @@ gst_mesh_cache_parse_format_get_type (void)
 enum
 {
   PROP_0,
-  PROP_TOPOLOGY,
+  PROP_TOPOLOGY_LOCATION,
   PROP_FORMAT,
-  PROP_FRAMERATE
+  PROP_FRAMERATE,
+  PROP_TOPOLOGY
 };
 
 #define GST_TYPE_MESH_CACHE_PARSE (gst_mesh_cache_parse_get_type ())
@@ -159,6 +162,7 @@ struct _GstMeshCacheParse
 };
 
 static const GstMeshField fields[] = {
+  {PROP_TOPOLOGY_LOCATION, G_STRUCT_OFFSET (GstMeshCacheParse, topology)},
   {PROP_TOPOLOGY, G_STRUCT_OFFSET (GstMeshCacheParse, topology)},
   {PROP_FORMAT, G_STRUCT_OFFSET (GstMeshCacheParse, format)},
   {PROP_FRAMERATE, G_STRUCT_OFFSET (GstMeshCacheParse, prop_fps_n)},
@@ -310,7 +314,7 @@ gst_mesh_cache_parse_find_topology (GstMeshCacheParse * self)
   } else {
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
         ("No topology: the frames have no triangles (a point cloud)."),
-        ("set topology=NAME.obj%s%s", obj ? "; not found: " : "",
+        ("set topology-location=NAME.obj%s%s", obj ? "; not found: " : "",
             obj ? obj : ""));
   }
   g_free (obj);
@@ -612,6 +616,7 @@ gst_mesh_cache_parse_configure (GstMeshCacheParse * self)
 
   caps = gst_mesh_raw_caps_new (self->num_vertices, self->topo_triangles,
       self->fps_n, self->fps_d);
+  gst_mesh_announce_video_stream (GST_BASE_PARSE_SRC_PAD (self));
   ok = gst_pad_set_caps (GST_BASE_PARSE_SRC_PAD (self), caps);
   gst_caps_unref (caps);
   if (!ok) {
@@ -869,8 +874,12 @@ gst_mesh_cache_parse_sink_event (GstBaseParse * parse, GstEvent * event)
 static gboolean
 gst_mesh_cache_parse_src_event (GstBaseParse * parse, GstEvent * event)
 {
+  GstMeshCacheParse *self = GST_MESH_CACHE_PARSE (parse);
+
   if (gst_mesh_refuse_reverse_seek (GST_OBJECT (parse), event))
     return FALSE;
+  /* Every frame is a sync point: KEY_UNIT starts the segment at one. */
+  event = gst_mesh_snap_seek (event, self->fps_n, self->fps_d, 1);
   return GST_BASE_PARSE_CLASS (gst_mesh_cache_parse_parent_class)->src_event
       (parse, event);
 }
@@ -899,16 +908,28 @@ gst_mesh_cache_parse_class_init (GstMeshCacheParseClass * klass)
   gobject_class->finalize = gst_mesh_cache_parse_finalize;
 
   /**
-   * GstMeshCacheParse:topology:
+   * GstMeshCacheParse:topology-location:
    *
    * An OBJ file whose faces give the triangles. Its vertex count must equal
-   * the cache's. Unset: frames without triangles.
+   * the cache's. Unset: NAME.obj beside the cache when there is one, else
+   * frames without triangles (with a warning). Named like
+   * #GstMeshCacheEnc:topology-location and filesrc's location.
    */
-  g_object_class_install_property (gobject_class, PROP_TOPOLOGY,
-      g_param_spec_string ("topology", "Topology",
+  g_object_class_install_property (gobject_class, PROP_TOPOLOGY_LOCATION,
+      g_param_spec_string ("topology-location", "Topology location",
           "OBJ file whose faces are the triangles (its vertex count must "
           "match the cache)", NULL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
+  /**
+   * GstMeshCacheParse:topology:
+   *
+   * The old name of #GstMeshCacheParse:topology-location, kept working.
+   */
+  g_object_class_install_property (gobject_class, PROP_TOPOLOGY,
+      g_param_spec_string ("topology", "Topology",
+          "Deprecated: use topology-location", NULL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | G_PARAM_DEPRECATED |
           GST_PARAM_MUTABLE_READY));
   /**
    * GstMeshCacheParse:format:

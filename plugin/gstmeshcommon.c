@@ -405,3 +405,117 @@ gst_mesh_counter_add (GstObject * object, guint64 * counter, guint64 n)
   *counter += n;
   GST_OBJECT_UNLOCK (object);
 }
+
+void
+gst_mesh_announce_video_stream (GstPad * srcpad)
+{
+  GstEvent *start, *out;
+  GstStream *stream = NULL;
+  GstStreamCollection *streams;
+  const gchar *stream_id;
+  GstStreamFlags flags;
+  guint group_id;
+
+  start = gst_pad_get_sticky_event (srcpad, GST_EVENT_STREAM_START, 0);
+  if (start == NULL)
+    return;
+  gst_event_parse_stream (start, &stream);
+  if (stream != NULL
+      && gst_stream_get_stream_type (stream) != GST_STREAM_TYPE_UNKNOWN) {
+    gst_object_unref (stream);
+    gst_event_unref (start);
+    return;
+  }
+  gst_clear_object (&stream);
+  gst_event_parse_stream_start (start, &stream_id);
+  gst_event_parse_stream_flags (start, &flags);
+  out = gst_event_new_stream_start (stream_id);
+  gst_event_set_stream_flags (out, flags);
+  if (gst_event_parse_group_id (start, &group_id))
+    gst_event_set_group_id (out, group_id);
+  stream = gst_stream_new (stream_id, NULL, GST_STREAM_TYPE_VIDEO, flags);
+  gst_event_set_stream (out, stream);
+  streams = gst_stream_collection_new (NULL);
+  gst_stream_collection_add_stream (streams, stream);
+  gst_event_unref (start);
+  gst_pad_push_event (srcpad, out);
+  gst_pad_push_event (srcpad, gst_event_new_stream_collection (streams));
+  gst_object_unref (streams);
+}
+
+/* Frame f as a position in format (TIME or DEFAULT). */
+static gint64
+frame_position (GstFormat format, gint fps_n, gint fps_d, guint64 f)
+{
+  return format == GST_FORMAT_TIME ?
+      (gint64) gst_mesh_frame_time (fps_n, fps_d, f) : (gint64) f;
+}
+
+GstEvent *
+gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
+    guint64 unit_frames)
+{
+  gdouble rate;
+  GstFormat format;
+  GstSeekFlags flags;
+  GstSeekType start_type, stop_type;
+  gint64 start, stop, before, after;
+  guint64 frame, key;
+  GstEvent *seek;
+
+  if (GST_EVENT_TYPE (event) != GST_EVENT_SEEK || fps_n <= 0 || fps_d <= 0
+      || unit_frames == 0)
+    return event;
+  gst_event_parse_seek (event, &rate, &format, &flags, &start_type, &start,
+      &stop_type, &stop);
+  if (!(flags & GST_SEEK_FLAG_KEY_UNIT) || start_type != GST_SEEK_TYPE_SET
+      || start < 0 || (format != GST_FORMAT_TIME
+          && format != GST_FORMAT_DEFAULT))
+    return event;
+  frame = format == GST_FORMAT_TIME ? gst_util_uint64_scale (start, fps_n,
+      (guint64) fps_d * GST_SECOND) : (guint64) start;
+  key = frame / unit_frames * unit_frames;
+  before = frame_position (format, fps_n, fps_d, key);
+  after = before == start ? before :
+      frame_position (format, fps_n, fps_d, key + unit_frames);
+  if ((flags & GST_SEEK_FLAG_SNAP_NEAREST) == GST_SEEK_FLAG_SNAP_NEAREST)
+    start = start - before <= after - start ? before : after;
+  else if (flags & GST_SEEK_FLAG_SNAP_AFTER)
+    start = after;
+  else
+    start = before;
+  flags &= ~(GST_SEEK_FLAG_KEY_UNIT | GST_SEEK_FLAG_SNAP_NEAREST);
+  seek = gst_event_new_seek (rate, format, flags | GST_SEEK_FLAG_ACCURATE,
+      start_type, start, stop_type, stop);
+  gst_event_set_seqnum (seek, gst_event_get_seqnum (event));
+  gst_event_unref (event);
+  return seek;
+}
+
+void
+gst_meshwave_caps_set_streamheader (GstCaps * caps, const guint8 * payload,
+    gsize size, gboolean records)
+{
+  GValue array = G_VALUE_INIT, value = G_VALUE_INIT;
+  GstBuffer *buf;
+
+  if (size > GST_MESHWAVE_MAX_STREAMHEADER)
+    return;
+  if (records) {
+    GstMapInfo map;
+
+    buf = gst_buffer_new_allocate (NULL, size + MW_RECORD_OVERHEAD, NULL);
+    gst_buffer_map (buf, &map, GST_MAP_WRITE);
+    mw_record_write (map.data, payload, size);
+    gst_buffer_unmap (buf, &map);
+  } else {
+    buf = gst_buffer_new_memdup (payload, size);
+  }
+  GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_HEADER);
+  g_value_init (&array, GST_TYPE_ARRAY);
+  g_value_init (&value, GST_TYPE_BUFFER);
+  gst_value_take_buffer (&value, buf);
+  gst_value_array_append_and_take_value (&array, &value);
+  gst_structure_take_value (gst_caps_get_structure (caps, 0), "streamheader",
+      &array);
+}

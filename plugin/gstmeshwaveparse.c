@@ -25,7 +25,9 @@
  * parsed, and time seeks are made accurate, so that a seek to time t starts
  * at the KEY of the segment that contains t (the header for the first
  * segment) while the segment keeps t as its start; meshwavedec drops the
- * frames before it. Because a decoder that was flushed may need it again,
+ * frames before it. A KEY_UNIT seek moves t to the start of its segment
+ * (SNAP_AFTER: of the next one, SNAP_NEAREST: the nearer), so that nothing
+ * is dropped. Because a decoder that was flushed may need it again,
  * the header is pushed again, flagged HEADER and DISCONT, before the first
  * record that follows a jump.
  *
@@ -35,13 +37,17 @@
  * `.mwv` file again). Downstream picks through the caps; whenever it
  * accepts records (a filesink, a tee, a decoder), the parser writes them.
  *
+ * The header also goes into the caps as `streamheader` (at most 64 KiB),
+ * so that multifilesink and tcpserversink start every file and every
+ * client with it (doc/media.md).
+ *
  * A seek with a negative rate is refused: reverse playback is not
  * supported.
  *
  * The typefinder for `.mwv` is registered here too: a record whose payload
  * starts with the header type (0) and the magic "meshwave".
  *
- * ## Example pipeline
+ * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! meshwaveparse ! meshwavedec ! \
  *     meshcacheenc ! filesink location=cloth.pc2
@@ -49,8 +55,8 @@
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin ! videoconvert ! \
  *     autovideosink
- * ]| Lets decodebin find meshwaveparse, meshwavedec and meshrender through
- * the typefinder.
+ * ]| Lets decodebin find meshwaveparse and meshwavevideodec (meshwavedec !
+ * meshrender) through the typefinder.
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! decodebin caps=model/x-raw-mesh ! \
  *     meshrender wireframe=true ! videoconvert ! autovideosink
@@ -243,9 +249,12 @@ take_header (GstMeshwaveParse * self, const guint8 * payload, gsize size)
       "parsed", G_TYPE_BOOLEAN, TRUE,
       "stream-format", G_TYPE_STRING,
       self->out_format == OUT_MWV ? "mwv" : "packet", NULL);
+  gst_meshwave_caps_set_streamheader (caps, payload, size,
+      self->out_format == OUT_MWV);
   GST_DEBUG_OBJECT (self, "header: %" GST_PTR_FORMAT ", %" G_GUINT64_FORMAT
       " frames, segments of %u", (gpointer) caps, self->total_frames,
       self->segment_frames);
+  gst_mesh_announce_video_stream (GST_BASE_PARSE_SRC_PAD (self));
   if (!gst_pad_set_caps (GST_BASE_PARSE_SRC_PAD (self), caps)) {
     gst_caps_unref (caps);
     return GST_FLOW_NOT_NEGOTIATED;
@@ -535,8 +544,14 @@ gst_meshwave_parse_pre_push_frame (GstBaseParse * parse,
 static gboolean
 gst_meshwave_parse_src_event (GstBaseParse * parse, GstEvent * event)
 {
+  GstMeshwaveParse *self = GST_MESHWAVE_PARSE (parse);
+
   if (gst_mesh_refuse_reverse_seek (GST_OBJECT (parse), event))
     return FALSE;
+  /* KEY_UNIT: the segment starts at a segment's KEY. */
+  if (self->have_info)
+    event = gst_mesh_snap_seek (event, self->fps_n, self->fps_d,
+        self->segment_frames);
   if (GST_EVENT_TYPE (event) == GST_EVENT_SEEK) {
     gdouble rate;
     GstFormat format;

@@ -23,6 +23,7 @@ unit_tests = {
   'dense' : 'robustness',
   'threads' : 'threads',
   'conceal' : 'codec',
+  'long' : 'robustness',
 }
 
 # test_codec encodes the cloth and the real sequences dozens of times, each
@@ -31,10 +32,12 @@ unit_tests = {
 foreach name, suite : unit_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
     dependencies : [meshwave_internal_dep])
-  # test_dense takes seconds (about 20 s under the sanitizers); a quadratic
-  # setup step takes minutes there and hits its timeout.
+  # test_dense takes seconds (about 20 s under the sanitizers), test_layout
+  # and test_long about 4 s (16 s and 32 s); a quadratic step takes minutes
+  # there and hits its timeout.
   test(name, exe, suite : suite, env : test_env,
-    timeout : {'codec' : 900, 'dense' : 120, 'threads' : 600}.get(name, 300),
+    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 60,
+      'threads' : 600}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 
@@ -81,6 +84,12 @@ if have_plugin
       args : [meson.project_source_root(), meson.project_build_root()],
       env : {'GST_REGISTRY' : meson.current_build_dir() / 'registry-pipelines.bin'},
       depends : [gstmeshwave, meshwave_exe], suite : 'examples', timeout : 300)
+    # Every gst-launch-1.0 line of the README and doc/ (doc/elements.md is
+    # the elements' own doc), run with bounded sinks and sources.
+    test('doc-examples', find_program('examples/doc_examples.py'),
+      args : [meson.project_source_root(), meson.project_build_root(), shared_data],
+      env : {'GST_REGISTRY' : meson.current_build_dir() / 'registry-doc-examples.bin'},
+      depends : [gstmeshwave, meshwave_exe], suite : 'examples', timeout : 600)
   endif
   if have_renderer
     subdir('render')
