@@ -8,6 +8,7 @@ lib_sources = files(
   'src/common/bigbuf.c',       # large work buffers (huge pages where offered)
   'src/common/packet.c',       # packet syntax
   'src/common/slab.c',         # pools of equal blocks cut from big slabs
+  'src/common/workers.c',      # worker threads for the encoder's and decoder's pools
   'src/dsp/dsp.c',             # the hot loops' table: C versions, then SIMD twins
   'src/dsp/cpu.c',             # what the CPU offers them
   'src/dsp/x86.c',             # the AVX2 and AVX-512 twins
@@ -28,12 +29,14 @@ lib_sources = files(
   'src/encode/steps.c',        # steps along time
   'src/encode/quantiser.c',    # node steps, nearest and predictive quantisers
   'src/encode/packetize.c',    # nodes into packets, KEY packets
+  'src/encode/threads.c',      # batches of frames coded side by side
   'src/decode/decoder.c',      # API, header, packets in, frames out
   'src/decode/segments.c',     # segments held, their blocks, their release
   'src/decode/nodes.c',        # a NODES packet into its segment
   'src/decode/refs.c',         # chained packets: references, stand-ins, waiting
   'src/decode/vmask.c',        # bitmaps of vertex positions received
   'src/decode/synth.c',        # a frame summed from its nodes
+  'src/decode/threads.c',      # packets decoded ahead by worker threads
   'src/decode/conceal.c',      # predictions for what was lost
   'src/io/anim.c',             # mw_anim, file dispatch
   'src/io/meshio_pc2.c',
@@ -44,6 +47,7 @@ lib_sources = files(
   'src/sim/patterns.c',        # mw_sim: pattern dispatch and analytic patterns
 )
 
+threads_dep = dependency('threads')
 lib_inc = include_directories('include')
 lib_src_inc = include_directories('src')
 
@@ -63,7 +67,7 @@ libmeshwave = library('meshwave', lib_sources,
   include_directories : [lib_inc, lib_src_inc],
   c_args : lib_args,
   gnu_symbol_visibility : 'hidden',
-  dependencies : [libm],
+  dependencies : [libm, threads_dep],
   version : meson.project_version(),
   install : true)
 
@@ -72,7 +76,7 @@ libmeshwave = library('meshwave', lib_sources,
 libmeshwave_internal = static_library('meshwave_internal',
   objects : libmeshwave.extract_all_objects(recursive : false))
 meshwave_internal_dep = declare_dependency(link_with : libmeshwave_internal,
-  include_directories : [lib_inc, lib_src_inc], dependencies : [libm])
+  include_directories : [lib_inc, lib_src_inc], dependencies : [libm, threads_dep])
 
 meshwave_dep = declare_dependency(link_with : libmeshwave,
   include_directories : lib_inc, dependencies : [libm])

@@ -55,6 +55,13 @@
  * decoder drops everything but the header and starts again at the next
  * sync point; frames before the segment start are not pushed.
  *
+ * With #GstMeshwaveDec:threads above 1 (0: one per core), the packets that
+ * arrive before the next frame is asked for are decoded side by side: in
+ * play mode, those between two frame times; in wait mode a frame is asked
+ * for after every packet, so there is little to share. The frames are the
+ * same at every thread count; a packet found corrupt is reported with a
+ * later one.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=cloth.mwv ! meshwaveparse ! meshwavedec ! \
@@ -131,6 +138,7 @@ enum
   PROP_STRATEGY,
   PROP_MAX_MEMORY,
   PROP_MAX_ERRORS,
+  PROP_THREADS,
   PROP_CONCEALED_KEYS,
   PROP_CONCEALED_NODES,
   PROP_CONCEALED_FRAMES
@@ -164,6 +172,7 @@ struct _GstMeshwaveDec
   GstMeshwaveDecStrategy strategy;
   guint64 max_memory;
   gint max_errors;
+  guint threads;
   /* what the decoder predicted for lost data (mw_stream_info), read-only */
   guint64 concealed_keys, concealed_nodes, concealed_frames;
 
@@ -217,6 +226,7 @@ static const GstMeshField fields[] = {
   {PROP_STRATEGY, G_STRUCT_OFFSET (GstMeshwaveDec, strategy)},
   {PROP_MAX_MEMORY, G_STRUCT_OFFSET (GstMeshwaveDec, max_memory)},
   {PROP_MAX_ERRORS, G_STRUCT_OFFSET (GstMeshwaveDec, max_errors)},
+  {PROP_THREADS, G_STRUCT_OFFSET (GstMeshwaveDec, threads)},
   {PROP_CONCEALED_KEYS, G_STRUCT_OFFSET (GstMeshwaveDec, concealed_keys)},
   {PROP_CONCEALED_NODES, G_STRUCT_OFFSET (GstMeshwaveDec, concealed_nodes)},
   {PROP_CONCEALED_FRAMES, G_STRUCT_OFFSET (GstMeshwaveDec, concealed_frames)},
@@ -343,6 +353,7 @@ open_decoder_locked (GstMeshwaveDec * self)
   ds.max_triangles = GST_MESH_MAX_TRIANGLES;
   GST_OBJECT_LOCK (self);
   ds.max_memory = self->max_memory;
+  ds.threads = self->threads;
   GST_OBJECT_UNLOCK (self);
   return mw_decoder_open (&self->dec, &ds) == MW_OK;
 }
@@ -839,6 +850,14 @@ start_stream (GstMeshwaveDec * self)
 
 /* ---- input ---- */
 
+/* What a packet the decoder rejected with err is reported as. */
+static Note
+note_of (int err)
+{
+  return err == MW_ELIMIT || err == MW_ENOMEM ? NOTE_LIMIT :
+      err == MW_EVERSION ? NOTE_VERSION : NOTE_CORRUPT;
+}
+
 static void
 post_note (GstMeshwaveDec * self, Note note, int err)
 {
@@ -946,8 +965,7 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
     GST_LOG_OBJECT (self, "packet before any header dropped");
     err = MW_OK;
   } else if (err != MW_OK) {
-    note = err == MW_ELIMIT || err == MW_ENOMEM ? NOTE_LIMIT :
-        err == MW_EVERSION ? NOTE_VERSION : NOTE_CORRUPT;
+    note = note_of (err);
     self->lost = TRUE;
     self->discont_out = TRUE;
   }
@@ -1090,10 +1108,17 @@ gst_meshwave_dec_sink_event (GstPad * pad, GstObject * parent,
     case GST_EVENT_EOS:{
       gboolean no_header;
       gboolean use_task;
+      int late = MW_OK, e;
 
       g_mutex_lock (&self->lock);
-      if (self->dec)
+      if (self->dec) {
         mw_decoder_end (self->dec);
+        /* With threads: the last packets' errors, not reported yet. */
+        while ((e = mw_decoder_flush (self->dec)) < 0) {
+          late = e;
+          self->lost = TRUE;
+        }
+      }
       self->eos = TRUE;
       no_header = !self->have_header;
       use_task = self->use_task;
@@ -1107,6 +1132,8 @@ gst_meshwave_dec_sink_event (GstPad * pad, GstObject * parent,
       }
       g_mutex_unlock (&self->lock);
 
+      if (late < 0)
+        post_note (self, note_of (late), late);
       if (no_header)
         GST_ELEMENT_ERROR (self, STREAM, DECODE,
             ("No meshwave stream header before the end of the stream"),
@@ -1321,6 +1348,22 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
           -1, G_MAXINT, DEFAULT_MAX_ERRORS,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
           GST_PARAM_MUTABLE_PLAYING));
+  /**
+   * GstMeshwaveDec:threads:
+   *
+   * Threads decoding packets: 0 takes one per core, 1 decodes each packet
+   * in the streaming thread as it arrives. The frames are the same at
+   * every count. With more than one, packets that arrive before the next
+   * frame is asked for (in play mode on a live pipeline, between two frame
+   * times) are decoded side by side; a packet found corrupt is then
+   * reported with a later one.
+   */
+  g_object_class_install_property (gobject_class, PROP_THREADS,
+      g_param_spec_uint ("threads", "Threads",
+          "Threads decoding packets (0 = one per core); the frames are the "
+          "same at every count", 0, MW_THREADS_MAX, 1,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
 
   /**
    * GstMeshwaveDec:concealed-keys:
@@ -1391,6 +1434,7 @@ gst_meshwave_dec_init (GstMeshwaveDec * self)
   self->strategy = DEFAULT_STRATEGY;
   self->max_memory = DEFAULT_MAX_MEMORY;
   self->max_errors = DEFAULT_MAX_ERRORS;
+  self->threads = 1;
   self->pipeline_latency = GST_CLOCK_TIME_NONE;
   clear_all_locked (self);
 }

@@ -21,6 +21,7 @@ unit_tests = {
   'truncation' : 'robustness',
   'dsp' : 'dsp',
   'dense' : 'robustness',
+  'threads' : 'threads',
   'conceal' : 'codec',
   'long' : 'robustness',
 }
@@ -35,7 +36,8 @@ foreach name, suite : unit_tests
   # and test_long about 4 s (16 s and 32 s); a quadratic step takes minutes
   # there and hits its timeout.
   test(name, exe, suite : suite, env : test_env,
-    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 60}.get(name, 300),
+    timeout : {'codec' : 900, 'dense' : 120, 'layout' : 60, 'long' : 60,
+      'threads' : 600}.get(name, 300),
     workdir : meson.current_build_dir())
 endforeach
 

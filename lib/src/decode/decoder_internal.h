@@ -6,6 +6,7 @@
  *  refs.c      chained packets: reference nodes, stand-ins, packets waiting;
  *  vmask.c     bitmaps of the vertex positions received;
  *  synth.c     a frame summed from the nodes that cover it;
+ *  threads.c   packets decoded ahead by worker threads;
  *  conceal.c   predictions for lost keys, scaling nodes and segments.
  *
  * A frame is rebuilt directly from the nodes whose support covers it (the
@@ -160,6 +161,8 @@ struct mw_decoder {
     size_t pending_bytes;
     int32_t *stand_in;    /* nch values: a lost reference's stand-in */
     int32_t *last0_res;   /* nch values: the coder's residuals of a packet's last level-0 node */
+    unsigned threads;     /* workers for a stream (s.threads resolved); 1: none */
+    struct mw_dec_pool *pool; /* threads.h; NULL without workers */
     /* conceal.c: the last frames output that a prediction may start from
      * (vertex order, hist[0] the latest), and what was predicted. */
     float *hist[2];
