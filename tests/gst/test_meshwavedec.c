@@ -429,6 +429,11 @@ GST_START_TEST (test_truncated_wait_and_play)
     g_free (caps);
   }
   gst_harness_set_live (h, FALSE);
+  /* Paused, as a non-live pipeline is while it prerolls: in PLAYING on
+   * the harness's clock, which starts at 0, frame 0 would be due at once
+   * and leave with what had arrived when the task looked (as it does in a
+   * slow build). */
+  gst_element_set_state (h->element, GST_STATE_PAUSED);
   for (i = 0; i < half; i++)
     gst_harness_push (h, test_stream_buffer (&ts, i, FALSE));
   /* The complete frames leave from the task at once; the clock is never
