@@ -844,24 +844,61 @@ static int rc_write(mw_bytes *w, const mw_topology *t, mw_coeftables *tab, const
     return err ? err : (w->error ? MW_ENOMEM : MW_OK);
 }
 
-/* Inlined into each of its two calls, so that has_prev is a constant
- * there and each case is a loop of its own. */
+/* Inlined into each of its calls, so that the version's coding and
+ * has_prev are constants there and each case is a loop of its own. */
 #if defined(__GNUC__)
 #define ALWAYS_INLINE inline __attribute__((always_inline))
 #else
 #define ALWAYS_INLINE inline
 #endif
 
+/* One residual e of a node in versions 1 to 3: the zero flag, then the
+ * sign and |e| - 1; *mag = |e|. */
+static ALWAYS_INLINE int64_t read_e3(mw_rc_dec *rc, coef_models *m, int ctx, int sctx,
+                                     uint64_t *mag)
+{
+    *mag = 0;
+    if (!mw_rc_decode_skewed_bit(rc, &m->zero[ctx]))
+        return 0;
+    int neg = mw_rc_decode_bit(rc, &m->sign[sctx]);
+    *mag = (uint64_t)mw_rc_decode_uint(rc, &m->mag[ctx]) + 1;
+    return neg ? -(int64_t)*mag : (int64_t)*mag;
+}
+
+/* The same in version 4: one symbol. Its magnitude and sign come from the
+ * symbol without a branch; only escapes and the raw low bits of the high
+ * contexts (a few values in a hundred) take the slow path. */
+static ALWAYS_INLINE int64_t read_e4(mw_rc_dec *rc, coef_models *m, int ctx, int sctx,
+                                     uint64_t *mag)
+{
+    unsigned sym = mw_rc_decode_symbol(rc, &m->sym[ctx][sctx]);
+    /* symbol 1 + 2u + neg: |e| = u + 1 when no bits are raw; neg is -1
+     * for the even symbols 2 .. 14 (bits of 0x5554) */
+    *mag = (sym + 1) >> 1;
+    int64_t neg = -(int64_t)((0x5554u >> sym) & 1);
+    if (MW_RC_UNLIKELY(sym == SYM_ESCAPE || (sym && ctx > RAW_FROM_CTX))) {
+        unsigned k = residual_raw_bits(ctx);
+        uint64_t u = (sym - 1) >> 1;
+        if (sym == SYM_ESCAPE) {
+            neg = -(int64_t)mw_rc_decode_bypass(rc, 1);
+            u = SYM_DIRECT + (uint64_t)mw_rc_decode_uint(rc, &m->escape);
+        }
+        *mag = (u << k) + (k ? mw_rc_decode_bypass(rc, (int)k) : 0) + 1;
+    }
+    return ((int64_t)*mag ^ neg) - neg; /* negated when neg is -1 */
+}
+
 /* rc_read's first pass over a node: every value's residual from the coder,
  * stored as res = tp + e (the temporal prediction plus the residual, which
  * is v - s: what the level's next node predicts from), and min(|e|,
  * ACT_MAX) into act. None of it needs the node's values, only the
  * contexts, so the coder runs here alone, in a short loop. sign_fixed is
- * the sign's context when it does not follow tp (sign_ctx), else -1. */
+ * the sign's context when it does not follow tp (sign_ctx), else -1.
+ * symbols: the stream is version 4 (read_e4), else read_e3. */
 static ALWAYS_INLINE int read_residuals(mw_rc_dec *rc, coef_models *m, const stencils *st,
-                                        uint32_t nvr, int has_prev, int beta, int sign_fixed,
-                                        const int32_t *pres, const uint16_t *pact,
-                                        int32_t *res, uint16_t *act)
+                                        uint32_t nvr, int symbols, int has_prev, int beta,
+                                        int sign_fixed, const int32_t *pres,
+                                        const uint16_t *pact, int32_t *res, uint16_t *act)
 {
     for (uint32_t r = 0; r < nvr; r++) {
         uint32_t na[3];
@@ -871,67 +908,13 @@ static ALWAYS_INLINE int read_residuals(mw_rc_dec *rc, coef_models *m, const ste
             size_t i = 3 * (size_t)r + a;
             int64_t tp = has_prev ? round_shift((int64_t)beta * pres[i], BETA_SHIFT) : 0;
             int ctx = context_of(na[a] + prev_axis + (has_prev ? pact[i] : 0u));
-            uint32_t mag = 0;
-            /* |tp| <= |pres[i]| (|beta| <= 1): a zero residual leaves an
-             * int32. */
-            res[i] = (int32_t)tp;
-            if (mw_rc_decode_skewed_bit(rc, &m->zero[ctx])) {
-                int sctx = sign_fixed >= 0 ? sign_fixed : tp < 0 ? 0 : tp == 0 ? 1 : 2;
-                int neg = mw_rc_decode_bit(rc, &m->sign[sctx]);
-                mag = mw_rc_decode_uint(rc, &m->mag[ctx]);
-                int64_t te = tp + (neg ? -(int64_t)mag - 1 : (int64_t)mag + 1);
-                /* Saturated, a value no encoder wrote is still out of
-                 * range in the second pass (|s| < 2^30 there). */
-                res[i] = (int32_t)(te > INT32_MAX ? INT32_MAX : te < -INT32_MAX ? -INT32_MAX : te);
-                mag = mag < ACT_MAX - 1 ? mag + 1 : ACT_MAX;
-            }
-            act[i] = (uint16_t)mag;
-            prev_axis = mag;
-        }
-        /* A damaged packet is noticed here at the latest, not after
-         * decoding millions of zeros from nothing. */
-        if (rc->error)
-            return MW_ECORRUPT;
-    }
-    return MW_OK;
-}
-
-/* read_residuals for format version 4: one symbol a value. Its magnitude
- * and sign come from the symbol without a branch; only escapes and the raw
- * low bits of the high contexts (a few values in a hundred) take the slow
- * path. */
-static ALWAYS_INLINE int read_residuals4(mw_rc_dec *rc, coef_models *m, const stencils *st,
-                                         uint32_t nvr, int has_prev, int beta, int sign_fixed,
-                                         const int32_t *pres, const uint16_t *pact,
-                                         int32_t *res, uint16_t *act)
-{
-    for (uint32_t r = 0; r < nvr; r++) {
-        uint32_t na[3];
-        nbr_activity(st, act, r, na);
-        uint32_t prev_axis = 0;
-        for (int a = 0; a < 3; a++) {
-            size_t i = 3 * (size_t)r + a;
-            int64_t tp = has_prev ? round_shift((int64_t)beta * pres[i], BETA_SHIFT) : 0;
-            int ctx = context_of(na[a] + prev_axis + (has_prev ? pact[i] : 0u));
             int sctx = sign_fixed >= 0 ? sign_fixed : tp < 0 ? 0 : tp == 0 ? 1 : 2;
-            unsigned sym = mw_rc_decode_symbol(rc, &m->sym[ctx][sctx]);
-            /* symbol 1 + 2u + neg: |e| = u + 1 when no bits are raw;
-             * neg is -1 for the even symbols 2 .. 14 (bits of 0x5554) */
-            uint64_t mag = (sym + 1) >> 1;
-            int64_t neg = -(int64_t)((0x5554u >> sym) & 1);
-            if (MW_RC_UNLIKELY(sym == SYM_ESCAPE || (sym && ctx > RAW_FROM_CTX))) {
-                unsigned k = residual_raw_bits(ctx);
-                uint64_t u = (sym - 1) >> 1;
-                if (sym == SYM_ESCAPE) {
-                    neg = -(int64_t)mw_rc_decode_bypass(rc, 1);
-                    u = SYM_DIRECT + (uint64_t)mw_rc_decode_uint(rc, &m->escape);
-                }
-                mag = (u << k) + (k ? mw_rc_decode_bypass(rc, (int)k) : 0) + 1;
-            }
-            /* |tp| < 2^31 and mag < 2^40: the sum is exact; saturated, a
-             * value no encoder wrote stays out of range in the second
-             * pass. (mag ^ neg) - neg negates when neg is -1. */
-            int64_t te = tp + (((int64_t)mag ^ neg) - neg);
+            uint64_t mag;
+            int64_t e = symbols ? read_e4(rc, m, ctx, sctx, &mag) : read_e3(rc, m, ctx, sctx, &mag);
+            /* |tp| <= |pres[i]| < 2^31 (|beta| <= 1) and |e| < 2^40: the
+             * sum is exact. Saturated, a value no encoder wrote is still
+             * out of range in the second pass (|s| < 2^30 there). */
+            int64_t te = tp + e;
             if (MW_RC_UNLIKELY((uint64_t)(te + INT32_MAX) > 2 * (uint64_t)INT32_MAX))
                 te = te > 0 ? INT32_MAX : -INT32_MAX;
             res[i] = (int32_t)te;
@@ -939,6 +922,8 @@ static ALWAYS_INLINE int read_residuals4(mw_rc_dec *rc, coef_models *m, const st
             act[i] = (uint16_t)am;
             prev_axis = am;
         }
+        /* A damaged packet is noticed here at the latest, not after
+         * decoding millions of zeros from nothing. */
         if (rc->error)
             return MW_ECORRUPT;
     }
@@ -1017,16 +1002,16 @@ static int rc_read(const uint8_t *data, size_t size, const mw_topology *t, mw_co
         /* Two passes over the node: the coder alone, in a loop of its
          * own, then the spatial prediction, in a loop with no branch the
          * data decides. */
+        const int32_t *pres = prev >= 0 ? tab->res[prev] : NULL;
+        const uint16_t *pact = prev >= 0 ? tab->act[prev] : NULL;
         if (b->version >= 4 && prev >= 0)
-            err = read_residuals4(&rc, &m, st, b->nvr, 1, beta[l], sign_fixed, tab->res[prev],
-                                  tab->act[prev], res, act);
+            err = read_residuals(&rc, &m, st, b->nvr, 1, 1, beta[l], sign_fixed, pres, pact, res, act);
         else if (b->version >= 4)
-            err = read_residuals4(&rc, &m, st, b->nvr, 0, 0, sign_fixed, NULL, NULL, res, act);
+            err = read_residuals(&rc, &m, st, b->nvr, 1, 0, 0, sign_fixed, NULL, NULL, res, act);
         else if (prev >= 0)
-            err = read_residuals(&rc, &m, st, b->nvr, 1, beta[l], sign_fixed, tab->res[prev],
-                                 tab->act[prev], res, act);
+            err = read_residuals(&rc, &m, st, b->nvr, 0, 1, beta[l], sign_fixed, pres, pact, res, act);
         else
-            err = read_residuals(&rc, &m, st, b->nvr, 0, 0, sign_fixed, NULL, NULL, res, act);
+            err = read_residuals(&rc, &m, st, b->nvr, 0, 0, 0, sign_fixed, NULL, NULL, res, act);
         if (err == MW_OK)
             err = add_spatial(st, b->nvr, b->ref_guessed, res, q);
         if (err == MW_OK && k == last0)
