@@ -499,9 +499,10 @@ typedef struct coef_models {
  * rows, cumulative frequencies by magnitude context (the sign contexts
  * start alike), are those of the residuals of cow, horse-gallop, crane and
  * elephant-gallop (../shared/data) at --rmse 1e-3, 1e-4 and 1e-5, the two
- * signs averaged. Measured on the draped cloth, which they do not include,
- * starting from them saves 0.7% to 2% of its coefficient bytes; on the
- * meshes, 0.05% to 0.25%. doc/format.md lists the same table. */
+ * signs averaged. Measured at those three errors on the draped cloth,
+ * which they do not include, starting from them makes its streams 2.1% to
+ * 2.3% smaller than a flat start; the meshes' 0.04% to 0.27%.
+ * doc/format.md lists the same table. */
 #define SYM_PRIOR_COUNT 28
 static const uint16_t sym_prior[MAG_CTX][MW_SYM_N] = {
     {0, 27528, 30023, 32517, 32621, 32725, 32737, 32750, 32754, 32758, 32760, 32761, 32762, 32763, 32764, 32765},
