@@ -83,6 +83,20 @@ static const bench_row *smallest_within(const bench_report *rep, const bench_inp
     return best;
 }
 
+/* The configuration of codec on in with the lowest KG error, or NULL. */
+static const bench_row *most_accurate(const bench_report *rep, const bench_input *in,
+                                      const char *codec)
+{
+    const bench_row *best = NULL;
+    for (size_t i = 0; i < rep->num_rows; i++) {
+        const bench_row *r = &rep->rows[i];
+        if (r->input == in && !strcmp(r->config.codec->name, codec) && r->result.ok &&
+            (!best || r->result.kg < best->result.kg))
+            best = r;
+    }
+    return best;
+}
+
 /* Speed of every codec side by side, at the configuration the bounds
  * table names for the tightest bound (or, for a codec that never meets
  * it, its most accurate one), with each decoder's speed as a multiple of
@@ -93,7 +107,8 @@ static void write_speed_table(FILE *f, const bench_report *rep, const char *cons
     double bound = kg_bounds[NUM_BOUNDS - 1];
     fprintf(f, "## Speed against every codec\n\n");
     fprintf(f, "Each codec at its smallest configuration with KG ≤ %g%% (else its most "
-               "accurate one, marked *); M vertex-frames/s, CPU time of one thread.\n\n",
+               "accurate one, marked *); M vertex-frames/s, timed as the first lines "
+               "say.\n\n",
             bound);
     fprintf(f, "| input | codec | setting | bpfv | KG %% | enc MVF/s | dec MVF/s | dec / meshwave's |\n");
     fprintf(f, "|---|---|---|--:|--:|--:|--:|--:|\n");
@@ -104,16 +119,9 @@ static void write_speed_table(FILE *f, const bench_report *rep, const char *cons
         double ref = NAN;
         for (size_t c = 0; c < nn && c < 32; c++) {
             pick[c] = smallest_within(rep, in, names[c], bound);
-            for (size_t i = 0; !pick[c] && i < rep->num_rows; i++) {
-                const bench_row *r = &rep->rows[i];
-                if (r->input == in && !strcmp(r->config.codec->name, names[c]) && r->result.ok)
-                    fallback[c] = 1;
-            }
-            for (size_t i = 0; fallback[c] && i < rep->num_rows; i++) {
-                const bench_row *r = &rep->rows[i];
-                if (r->input == in && !strcmp(r->config.codec->name, names[c]) && r->result.ok &&
-                    (!pick[c] || r->result.kg < pick[c]->result.kg))
-                    pick[c] = r;
+            if (!pick[c]) {
+                pick[c] = most_accurate(rep, in, names[c]);
+                fallback[c] = 1;
             }
             if (pick[c] && !strcmp(names[c], "meshwave"))
                 ref = pick[c]->result.dec_mvfps;
