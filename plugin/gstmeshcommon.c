@@ -474,6 +474,11 @@ gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
     return event;
   frame = format == GST_FORMAT_TIME ? gst_util_uint64_scale (start, fps_n,
       (guint64) fps_d * GST_SECOND) : (guint64) start;
+  /* Frame times are rounded down too: frame f's own time can map back to
+   * f - 1 (at 30 fps, say), and a seek to a key's time would land a whole
+   * unit early. */
+  if (frame_position (format, fps_n, fps_d, frame + 1) <= start)
+    frame++;
   key = frame / unit_frames * unit_frames;
   before = frame_position (format, fps_n, fps_d, key);
   after = before == start ? before :

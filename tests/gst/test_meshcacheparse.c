@@ -580,6 +580,50 @@ GST_START_TEST (test_mdd)
 
 GST_END_TEST;
 
+/* At 30 fps frame times are not whole nanoseconds: a KEY_UNIT seek to
+ * frame 25's own (rounded down) time starts at frame 25, not at 24. */
+GST_START_TEST (test_key_unit_seek_30fps)
+{
+  Cow c;
+  gchar *dir, *path, *desc;
+  gsize size;
+  guint8 *m;
+  GstElement *pipeline, *sink;
+  GstSample *s;
+  GstClockTime t25 = gst_util_uint64_scale (25, GST_SECOND, 30);
+
+  SKIP_IF_NULL (cow_load (&c) ? c.pc2 : NULL, "MESHWAVE_DATA cow.pc2");
+  dir = make_temp_dir ();
+  m = make_mdd (&c, 30, 30.0, FALSE, &size);
+  path = write_temp (dir, "cow.mdd", m, size);
+  desc = g_strdup_printf ("filesrc location=\"%s\" ! meshcacheparse ! "
+      "appsink name=sink sync=false", path);
+  pipeline = gst_parse_launch (desc, NULL);
+  fail_unless (pipeline != NULL);
+  sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");
+  gst_element_set_state (pipeline, GST_STATE_PAUSED);
+  fail_unless_equals_int (gst_element_get_state (pipeline, NULL, NULL, -1),
+      GST_STATE_CHANGE_SUCCESS);
+  fail_unless (gst_element_seek_simple (pipeline, GST_FORMAT_TIME,
+          GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_KEY_UNIT, t25));
+  fail_unless_equals_int (gst_element_get_state (pipeline, NULL, NULL, -1),
+      GST_STATE_CHANGE_SUCCESS);
+  s = pull_preroll (sink);
+  fail_unless (s != NULL);
+  fail_unless_equals_uint64 (GST_BUFFER_PTS (gst_sample_get_buffer (s)), t25);
+  gst_sample_unref (s);
+  gst_element_set_state (pipeline, GST_STATE_NULL);
+  gst_object_unref (sink);
+  gst_object_unref (pipeline);
+  g_free (desc);
+  g_free (path);
+  g_free (m);
+  remove_temp_dir (dir);
+  cow_clear (&c);
+}
+
+GST_END_TEST;
+
 static Suite *
 meshcacheparse_suite (void)
 {
@@ -598,6 +642,7 @@ meshcacheparse_suite (void)
   tcase_add_test (tc, test_seek_pull);
   tcase_add_test (tc, test_seek_push);
   tcase_add_test (tc, test_mdd);
+  tcase_add_test (tc, test_key_unit_seek_30fps);
   return s;
 }
 
