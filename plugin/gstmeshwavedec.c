@@ -33,8 +33,9 @@
  *   inside as long as the delay takes. Not live (a file, progressive HTTP
  *   over a slow link), the pipeline prerolls on the first complete frame,
  *   the decoder holds at most two seconds of complete frames ahead of the
- *   display before it stops taking input, and at EOS every frame left is
- *   pushed at once, best effort.
+ *   display before it stops taking input, the frames of a segment with a
+ *   lost packet go out best effort once the next segment arrives (as in
+ *   wait mode), and at EOS every frame left is pushed at once, best effort.
  *
  * What was lost is concealed when its frames are due, never frozen: a
  * segment whose KEY is missing starts from the frames before it with
@@ -220,6 +221,9 @@ struct _GstMeshwaveDec
   GstClockTime pipeline_latency;        /* from the LATENCY event */
   GstClockTime upstream_latency;        /* from our query */
   GstFlowReturn task_ret;
+  /* Frames before it cannot complete any more: a later segment (in time
+   * order, a later frame's packets) has arrived (settled_from). */
+  guint64 settled;
 };
 
 static const GstMeshField fields[] = {
@@ -314,6 +318,7 @@ reset_stream_locked (GstMeshwaveDec * self)
   self->discont_out = TRUE;
   self->eos = FALSE;
   self->task_ret = GST_FLOW_OK;
+  self->settled = 0;
   self->errors_in_a_row = 0;
   gst_buffer_replace (&self->last_out, NULL);
 }
@@ -559,6 +564,23 @@ complete_frames_locked (GstMeshwaveDec * self, GQueue * q)
  * earlier segments have had all they will get; in time order a packet whose
  * first frame is f means every frame before f has, too.
  */
+/* The frames before which packet info shows nothing more will come: its
+ * segment's start, and in time order a NODES packet's first frame (packets
+ * leave in the order frames complete). 0 for other packets. */
+static guint64
+settled_from (GstMeshwaveDec * self, const mw_packet_info * info)
+{
+  guint64 target;
+
+  if (info->type != MW_PACKET_KEY && info->type != MW_PACKET_NODES)
+    return 0;
+  target = info->segment_start;
+  if (self->order == MW_ORDER_TIME && info->type == MW_PACKET_NODES
+      && info->first_frame > target)
+    target = info->first_frame;
+  return target;
+}
+
 static void
 collect_frames_locked (GstMeshwaveDec * self, const mw_packet_info * info,
     GQueue * q)
@@ -568,12 +590,7 @@ collect_frames_locked (GstMeshwaveDec * self, const mw_packet_info * info,
   complete_frames_locked (self, q);
   if (info == NULL || !self->next_known)
     return;
-  if (info->type != MW_PACKET_KEY && info->type != MW_PACKET_NODES)
-    return;
-  target = info->segment_start;
-  if (self->order == MW_ORDER_TIME && info->type == MW_PACKET_NODES
-      && info->first_frame > target)
-    target = info->first_frame;
+  target = settled_from (self, info);
   if (target > self->next_frame) {
     GST_DEBUG_OBJECT (self, "frames %" G_GUINT64_FORMAT " to %"
         G_GUINT64_FORMAT " cannot complete: best effort", self->next_frame,
@@ -630,16 +647,21 @@ push_frames (GstMeshwaveDec * self, GQueue * events, GQueue * frames)
 
 /* ---- the output task (play mode) ---- */
 
-/* Non-live play: the complete frames the decoder may hold ahead of the
- * display, two seconds' worth, before the streaming thread waits. A live
- * source cannot be held back, and a slow one never gets this far ahead. */
+/* Non-live play: the frames the decoder may hold ahead of the display,
+ * two seconds' worth, before the streaming thread waits: complete ones, or
+ * settled ones (after a loss the frames behind it never complete, and
+ * would otherwise let the whole file in). A live source cannot be held
+ * back, and a slow one never gets this far ahead. Not once the task has
+ * stopped on a flow error or EOS: nothing would wake this thread. */
 static gboolean
 too_far_ahead_locked (GstMeshwaveDec * self)
 {
   guint64 ahead = 2 * (guint64) self->fps_n / (guint64) self->fps_d + 1;
 
   return !self->live && !self->flushing && self->dec && self->next_known
-      && mw_decoder_frames_complete (self->dec) > self->next_frame + ahead;
+      && self->task_ret == GST_FLOW_OK
+      && MAX (mw_decoder_frames_complete (self->dec),
+      self->settled) > self->next_frame + ahead;
 }
 
 static void
@@ -672,6 +694,11 @@ gst_meshwave_dec_task (GstPad * pad)
       continue;
     }
     if (take_frame_locked (self, MW_FRAME_COMPLETE, &buf) == MW_OK)
+      break;
+    /* Lost for good (a later segment is here): out now, paused or not, as
+     * in wait mode; waiting for its time would stall preroll. */
+    if (!self->live && self->next_frame < self->settled
+        && take_frame_locked (self, MW_FRAME_BEST_EFFORT, &buf) == MW_OK)
       break;
     if (self->eos
         && self->next_frame >= mw_decoder_frames_known (self->dec)) {
@@ -795,6 +822,7 @@ gst_meshwave_dec_task (GstPad * pad)
   if (ret != GST_FLOW_OK) {
     g_mutex_lock (&self->lock);
     self->task_ret = ret;
+    g_cond_broadcast (&self->cond);     /* a chain waiting to read on */
     g_mutex_unlock (&self->lock);
     if (ret == GST_FLOW_FLUSHING) {
       gst_pad_pause_task (pad);
@@ -978,6 +1006,8 @@ gst_meshwave_dec_chain (GstPad * pad, GstObject * parent, GstBuffer * buf)
 
   use_task = self->use_task;
   if (use_task) {
+    if (info_ok && self->next_known)
+      self->settled = MAX (self->settled, settled_from (self, &info));
     wake_locked (self);
     /* The task holds the frames now: this thread must not run away from
      * the display with a whole file. */
@@ -1354,8 +1384,8 @@ gst_meshwave_dec_class_init (GstMeshwaveDecClass * klass)
    * Threads decoding packets: 0 takes one per core, 1 decodes each packet
    * in the streaming thread as it arrives. The frames are the same at
    * every count. With more than one, packets that arrive before the next
-   * frame is asked for (in play mode on a live pipeline, between two frame
-   * times) are decoded side by side; a packet found corrupt is then
+   * frame is asked for (in play mode, between two frame times) are
+   * decoded side by side; a packet found corrupt is then
    * reported with a later one.
    */
   g_object_class_install_property (gobject_class, PROP_THREADS,

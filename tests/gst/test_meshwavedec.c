@@ -544,6 +544,70 @@ GST_START_TEST (test_play_clock_not_live)
 
 GST_END_TEST;
 
+/* Non-live play after a loss: once the next segment's KEY is in, the
+ * frames of the damaged segment can no longer complete and go out at once,
+ * paused as in preroll, as wait mode sends them; they used to wait for
+ * their time, and the input ran ahead of the display unbounded. */
+static void
+push_with_a_hole (GstHarness * h, TestStream * ts, guint drop, guint until)
+{
+  guint i;
+
+  for (i = 0; i <= until; i++)
+    if (i != drop)
+      gst_harness_push (h, test_stream_buffer (ts, i, FALSE));
+}
+
+GST_START_TEST (test_play_after_loss_not_live)
+{
+  TestStream ts;
+  GstHarness *hw, *hp;
+  guint i, drop = 0, key1 = 0, f;
+  GstBuffer *bw, *bp;
+
+  test_stream_encode (&ts, 40, 20, MW_ORDER_TIME, 300, 40);
+  for (i = 1; i < ts.packets->len && !key1; i++) {
+    const mw_packet *m = test_stream_meta (&ts, i);
+
+    if (m->type == MW_PACKET_NODES && m->segment == 0)
+      drop = i;
+    if (m->type == MW_PACKET_KEY && m->segment == 1)
+      key1 = i;
+  }
+  fail_unless (drop > 0 && key1 > drop);
+
+  hw = dec_harness (&ts, "strategy=wait", FALSE);
+  push_with_a_hole (hw, &ts, drop, key1);
+  hp = dec_harness (&ts, "strategy=play", FALSE);
+  gst_harness_set_live (hp, FALSE);
+  gst_element_set_state (hp->element, GST_STATE_PAUSED);
+  push_with_a_hole (hp, &ts, drop, key1);
+  for (f = 0; f < 20; f++) {
+    bw = gst_harness_pull (hw);
+    /* the task's: a pull that times out (60 s) fails the test */
+    bp = gst_harness_pull (hp);
+    fail_unless (bw != NULL && bp != NULL, "frame %u missing", f);
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (bp), f);
+    fail_unless_equals_uint64 (gst_buffer_get_size (bp),
+        gst_buffer_get_size (bw));
+    {
+      GstMapInfo mw;
+
+      fail_unless (gst_buffer_map (bw, &mw, GST_MAP_READ));
+      fail_unless (gst_buffer_memcmp (bp, 0, mw.data, mw.size) == 0,
+          "frame %u differs from wait mode's", f);
+      gst_buffer_unmap (bw, &mw);
+    }
+    gst_buffer_unref (bw);
+    gst_buffer_unref (bp);
+  }
+  gst_harness_teardown (hw);
+  gst_harness_teardown (hp);
+  test_stream_clear (&ts);
+}
+
+GST_END_TEST;
+
 /* A flushing seek: the decoder starts again at the KEY it is given,
  * frames before the segment start are not pushed, the rest are exact. */
 GST_START_TEST (test_flush_and_key)
@@ -646,6 +710,7 @@ meshwavedec_suite (void)
   tcase_add_test (tc, test_truncated_wait_and_play);
   tcase_add_test (tc, test_play_live_clock);
   tcase_add_test (tc, test_play_clock_not_live);
+  tcase_add_test (tc, test_play_after_loss_not_live);
   tcase_add_test (tc, test_flush_and_key);
   tcase_add_test (tc, test_timestamp_offset);
   return s;
