@@ -297,7 +297,7 @@ static void run_config(const bench_input *in, const bench_config *c, const bench
     r->dec_wall_s = median(td + runs, runs);
     /* Threads share the work out: only the wall clock shows what they gain. */
     r->enc_mvfps = vf / (o->threads != 1 ? r->enc_wall_s : r->enc_s) / 1e6;
-    r->dec_mvfps = vf / (o->threads != 1 ? r->dec_wall_s : r->dec_s) / 1e6;
+    r->dec_mvfps = k->decode_untimed ? NAN : vf / (o->threads != 1 ? r->dec_wall_s : r->dec_s) / 1e6;
     r->ok = 1;
 out:
     hwm = status_kib("VmHWM:");
@@ -555,15 +555,15 @@ static size_t make_configs(const bench_input *in, const bench_options *o, bench_
                 if (o->uniform_steps && !paper)
                     snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
                              ", uniform steps");
+                if (o->threads != 1)
+                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
+                             ", %u threads", o->threads);
                 size_t before = n;
                 if (paper)
                     ADD(o->keep[i], (int)o->packet_bytes, "keep=%g, velocity%s", o->keep[i],
                         extra);
                 else
                     ADD(o->rmse[i], (int)o->packet_bytes, "rmse=%g%s", o->rmse[i], extra);
-                if (o->threads != 1)
-                    snprintf(extra + strlen(extra), sizeof extra - strlen(extra),
-                             ", %u threads", o->threads);
                 if (n > before) {
                     out[n - 1].threads = o->threads;
                     out[n - 1].segment = o->segment;
@@ -628,8 +628,8 @@ static int smoke_check(const bench_report *rep)
             FAIL("lossless but KG %g, max %g", r->kg, r->max_diag);
         if (!row->config.codec->lossless && !(r->kg < 100))
             FAIL("KG %g%% is no better than the centroids", r->kg);
-        if (!(r->enc_mvfps > 0) || !(r->dec_mvfps > 0) || !isfinite(r->enc_mvfps) ||
-            !isfinite(r->dec_mvfps))
+        if (!(r->enc_mvfps > 0) || !isfinite(r->enc_mvfps) ||
+            (!row->config.codec->decode_untimed && !(r->dec_mvfps > 0 && isfinite(r->dec_mvfps))))
             FAIL("bad speed: %g / %g", r->enc_mvfps, r->dec_mvfps);
         if (!(r->stallfree_kbps > 0) || !isfinite(r->stallfree_kbps))
             FAIL("bad stall-free rate %g", r->stallfree_kbps);

@@ -80,6 +80,8 @@ typedef struct bench_codec {
     const char *family;     /* --codecs selector */
     int lossless;
     int whole_file;         /* frames complete only once everything arrived */
+    int decode_untimed;     /* decode() only reads back frames made while encoding:
+                               its speed is no decoder's, and is reported n/a */
     /* Optional per-configuration state, made before timing starts. */
     int (*open)(void **state, const bench_config *c, const bench_input *in,
                 char *err, size_t errlen);

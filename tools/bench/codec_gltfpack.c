@@ -5,8 +5,9 @@
  * which plays gltfpack's output as a glTF viewer would, at the input's frame
  * times, and matches its vertices back to the input's (gltfpack reorders and
  * merges them). Both programs run as child processes, whose CPU time the
- * bench counts; the decode time is that of the read-back script, not of a
- * viewer. Present only when gltfpack is on the PATH. */
+ * bench counts: encoding includes the read-back, and decoding only reads
+ * the script's frames, which times no decoder (reported n/a). Present only
+ * when gltfpack is on the PATH. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
@@ -166,6 +167,6 @@ static int gp_decode(void *state, const bench_config *c, const bench_input *in,
 }
 
 const bench_codec bench_codec_gltfpack = {
-    .name = "gltfpack", .family = "gltfpack", .whole_file = 1,
+    .name = "gltfpack", .family = "gltfpack", .whole_file = 1, .decode_untimed = 1,
     .open = gp_open, .close = gp_close, .encode = gp_encode, .decode = gp_decode,
 };

@@ -108,7 +108,10 @@ def main(argv):
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("bits per vertex per frame (%s)" %
                       ("all bytes" if args.all_bytes else "positions only"))
-        ax.set_ylabel("decode M vertex-frames/s, one thread" if args.speed else "KG error (%)")
+        ax.set_ylabel(("decode M vertex-frames/s, %s" %
+                       ("one thread" if data.get("threads", 1) == 1
+                        else "meshwave on %s threads" % data["threads"]))
+                      if args.speed else "KG error (%)")
         ax.set_title("%s: %d vertices, %d frames" % (inp["name"], inp["vertices"],
                                                      inp["frames"]))
         ax.grid(True, which="both", linewidth=0.3, alpha=0.5)

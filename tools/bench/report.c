@@ -56,14 +56,19 @@ static size_t codec_names(const bench_report *rep, const char **names, size_t ma
     return n;
 }
 
+/* v by fmt (one conversion, with text around it, as " %.3g |"); a value
+ * that is not finite is written as "∞" or "n/a" in its place, the text
+ * around it kept. */
 static void md_num(FILE *f, const char *fmt, double v)
 {
-    if (isfinite(v))
+    if (isfinite(v)) {
         fprintf(f, fmt, v);
-    else if (isinf(v))
-        fprintf(f, "∞");
-    else
-        fprintf(f, "n/a");
+        return;
+    }
+    const char *conv = strchr(fmt, '%');
+    size_t spec = conv ? strspn(conv + 1, "0123456789.-+# lh") + 2 : 0;
+    fprintf(f, "%.*s%s%s", conv ? (int)(conv - fmt) : 0, fmt, isinf(v) ? "∞" : "n/a",
+            conv ? conv + spec : "");
 }
 
 /* The smallest configuration of codec on in whose KG error meets bound,
@@ -148,7 +153,11 @@ void bench_write_markdown(FILE *f, const bench_report *rep, const bench_options 
     bench_machine(machine, sizeof machine);
     fprintf(f, "# meshwave-bench\n\n");
     fprintf(f, "- command: `%s`\n", command);
-    fprintf(f, "- machine: %s; every codec on one thread\n", machine);
+    if (o->threads != 1)
+        fprintf(f, "- machine: %s; meshwave with --threads %u, every other codec on one "
+                   "thread\n", machine, o->threads);
+    else
+        fprintf(f, "- machine: %s; every codec on one thread\n", machine);
     fprintf(f, "- meshwave %s (format %d); peers: %s\n", mw_version_string(), MW_FORMAT_VERSION,
             bench_peer_versions());
     if (o->threads != 1)
@@ -283,7 +292,7 @@ int bench_write_json(FILE *f, const bench_report *rep, const bench_options *o,
     json_str(f, machine);
     fprintf(f, ",\n  \"peers\": ");
     json_str(f, bench_peer_versions());
-    fprintf(f, ",\n  \"runs\": %d, \"threads\": 1, ", o->runs);
+    fprintf(f, ",\n  \"runs\": %d, \"threads\": %u, ", o->runs, o->threads);
     json_num(f, "startup_s", o->startup_s, 1);
     json_num(f, "bandwidth_kbps", o->bandwidth_kbps, 0);
     fprintf(f, ",\n  \"kg_bounds\": [1, 0.3, 0.1],\n  \"inputs\": [\n");
