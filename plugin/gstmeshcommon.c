@@ -452,6 +452,25 @@ frame_position (GstFormat format, gint fps_n, gint fps_d, guint64 f)
 }
 
 GstEvent *
+gst_mesh_seek_with (GstEvent * seek, GstSeekFlags flags, gint64 start)
+{
+  gdouble rate;
+  GstFormat format;
+  GstSeekFlags old_flags;
+  GstSeekType start_type, stop_type;
+  gint64 old_start, stop;
+  GstEvent *out;
+
+  gst_event_parse_seek (seek, &rate, &format, &old_flags, &start_type,
+      &old_start, &stop_type, &stop);
+  out = gst_event_new_seek (rate, format, flags, start_type, start, stop_type,
+      stop);
+  gst_event_set_seqnum (out, gst_event_get_seqnum (seek));
+  gst_event_unref (seek);
+  return out;
+}
+
+GstEvent *
 gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
     guint64 unit_frames)
 {
@@ -461,7 +480,6 @@ gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
   GstSeekType start_type, stop_type;
   gint64 start, stop, before, after;
   guint64 frame, key;
-  GstEvent *seek;
 
   if (GST_EVENT_TYPE (event) != GST_EVENT_SEEK || fps_n <= 0 || fps_d <= 0
       || unit_frames == 0)
@@ -490,11 +508,7 @@ gst_mesh_snap_seek (GstEvent * event, gint fps_n, gint fps_d,
   else
     start = before;
   flags &= ~(GST_SEEK_FLAG_KEY_UNIT | GST_SEEK_FLAG_SNAP_NEAREST);
-  seek = gst_event_new_seek (rate, format, flags | GST_SEEK_FLAG_ACCURATE,
-      start_type, start, stop_type, stop);
-  gst_event_set_seqnum (seek, gst_event_get_seqnum (event));
-  gst_event_unref (event);
-  return seek;
+  return gst_mesh_seek_with (event, flags | GST_SEEK_FLAG_ACCURATE, start);
 }
 
 void

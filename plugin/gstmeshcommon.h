@@ -99,6 +99,11 @@ gboolean gst_mesh_refuse_reverse_seek (GstObject * parser, GstEvent * event);
  * parsers announce them as video, as a demuxer announces its streams. */
 void gst_mesh_announce_video_stream (GstPad * srcpad);
 
+/* seek again (seek unreffed), with flags and start in place of its own,
+ * and its seqnum: the seek an element passes on for one it was given. */
+GstEvent *gst_mesh_seek_with (GstEvent * seek, GstSeekFlags flags,
+    gint64 start);
+
 /* event itself, or, for a KEY_UNIT seek in TIME or DEFAULT format, a
  * copy (event unreffed) whose start is the sync point before it (or after
  * it with SNAP_AFTER, the nearest with SNAP_NEAREST; GstSeekFlags), the

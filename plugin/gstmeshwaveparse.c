@@ -562,14 +562,8 @@ gst_meshwave_parse_src_event (GstBaseParse * parse, GstEvent * event)
     gst_event_parse_seek (event, &rate, &format, &flags, &start_type, &start,
         &stop_type, &stop);
     if ((format == GST_FORMAT_TIME || format == GST_FORMAT_DEFAULT)
-        && !(flags & GST_SEEK_FLAG_ACCURATE)) {
-      GstEvent *seek = gst_event_new_seek (rate, format,
-          flags | GST_SEEK_FLAG_ACCURATE, start_type, start, stop_type, stop);
-
-      gst_event_set_seqnum (seek, gst_event_get_seqnum (event));
-      gst_event_unref (event);
-      event = seek;
-    }
+        && !(flags & GST_SEEK_FLAG_ACCURATE))
+      event = gst_mesh_seek_with (event, flags | GST_SEEK_FLAG_ACCURATE, start);
   }
   return GST_BASE_PARSE_CLASS (gst_meshwave_parse_parent_class)->src_event
       (parse, event);
