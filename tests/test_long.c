@@ -4,7 +4,8 @@
  * passes them must cost what is released, not every node of the segment
  * at every frame: that costs frames x nodes, about 5 s per segment, and
  * the whole then hits the meson timeout (60 s), where it takes about 4 s.
- * Every frame must still decode within the encoder's target.
+ * Every frame must still decode within the encoder's target; with a packet
+ * of each segment lost, every frame must still come.
  */
 #include <math.h>
 #include <stdint.h>
@@ -58,6 +59,36 @@ int main(void)
     CHECK(decode_compare(&pk, &a, &nframes, &m) == 0);
     CHECKF(nframes == frames, "%llu frames", (unsigned long long)nframes);
     CHECKF(m.rmse_diag < 2 * s.rmse, "rmse/diag %g", m.rmse_diag);
+
+    /* One NODES packet of each segment lost: every frame after it is
+     * incomplete, and concealment (deciding which level-0 nodes to predict)
+     * must cost each frame the nodes it starts, not the segment's. Every
+     * frame still comes, best effort, and finite. */
+    pktlist lossy = {0};
+    uint32_t seen[SEGMENTS + 1] = {0};
+    for (size_t i = 0; i < pk.n; i++) {
+        const mw_packet *p = &pk.meta[i];
+        if (p->type == MW_PACKET_NODES && p->segment < SEGMENTS && ++seen[p->segment] == 1)
+            continue;
+        mw_packet q = *p;
+        q.data = pk.data[i];
+        q.size = pk.size[i];
+        CHECK(pktlist_push(&lossy, &q) == 0);
+    }
+    CHECK(lossy.n + SEGMENTS == pk.n);
+    float *out = calloc((size_t)a.num_vertices * 3 * frames, sizeof(float));
+    CHECK(out != NULL);
+    if (out) {
+        decode_packets(&lossy, lossy.n, MW_FRAME_BEST_EFFORT, out, frames, a.num_vertices,
+                       &nframes);
+        CHECKF(nframes == frames, "%llu frames with losses", (unsigned long long)nframes);
+        size_t bad = 0;
+        for (size_t i = 0; i < (size_t)a.num_vertices * 3 * frames; i++)
+            bad += !isfinite(out[i]);
+        CHECK(bad == 0);
+        free(out);
+    }
+    pktlist_free(&lossy);
     pktlist_free(&pk);
     mw_anim_free(&a);
     return check_done();

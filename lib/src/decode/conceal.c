@@ -6,9 +6,13 @@
 #include "decode/segments.h"
 
 /* The motion of the last frames output, per frame: (h0 - h1) / (f0 - f1),
- * or none with fewer than two. Writes h0 + k (target - f0) of it for each
- * value, k = 1: position extrapolated linearly. The gap is capped at a
- * segment so that a long outage cannot carry the mesh off without end. */
+ * or none with fewer than two. Writes h0 + (target - f0) of it for each
+ * value: the position extrapolated linearly. Every concealed frame is
+ * noted (mw_dec_conceal_note), so the step is one frame from the last
+ * output, and an outage carries the motion on at its last speed for as
+ * long as it lasts; never frozen. A target before the last frame output
+ * (a KEY guessed once output has passed the segment's start) takes that
+ * frame. */
 static void extrapolate(const mw_decoder *d, uint64_t target, float *out_vertex_order)
 {
     size_t nch = d->nch;
@@ -16,9 +20,6 @@ static void extrapolate(const mw_decoder *d, uint64_t target, float *out_vertex_
         return;
     const float *h0 = d->hist[0], *h1 = d->hist[1];
     double gap = target > d->hist_frame[0] ? (double)(target - d->hist_frame[0]) : 0.0;
-    uint32_t cap = d->h.segment_frames ? d->h.segment_frames : 64;
-    if (gap > cap)
-        gap = cap;
     if (d->nhist < 2 || d->hist_frame[0] <= d->hist_frame[1]) {
         memcpy(out_vertex_order, h0, nch * sizeof(float));
         return;
@@ -52,18 +53,19 @@ int mw_dec_conceal_key(mw_decoder *d, dseg *g)
 
 void mw_dec_conceal_key_arrived(mw_decoder *d, dseg *g)
 {
+    (void)d;
     if (!g->key_guessed)
         return;
-    if (d->batch_count && d->batch_first >= g->start && d->batch_first < g->start + g->n)
-        d->batch_count = 0;
     free(g->key);
     g->key = NULL;
     g->key_guessed = 0;
-    /* The running sums of an integrating pre-filter started from the guess. */
+    /* The running sums of an integrating pre-filter start from the key.
+     * Nothing else was built on the guess: a segment with a guessed key has
+     * no complete frame (mw_dec_segment_complete), so no batch of its
+     * frames was summed and the sums never advanced. */
     free(g->acc_p);
     free(g->acc_v);
     g->acc_p = g->acc_v = NULL;
-    g->acc_pos = 0;
 }
 
 static int has_position(const dseg *g, uint32_t node, uint32_t r)
@@ -80,32 +82,13 @@ static float value_at(const dseg *g, uint32_t node, size_t v)
     return blocks && blocks[b] ? blocks[b][v % BLOCK_VALUES] : 0.0f;
 }
 
-uint32_t *mw_dec_conceal_level0(const dseg *g, uint32_t *n0)
+uint32_t mw_dec_conceal_index(const dseg *g, uint32_t i)
 {
     const mw_layout *L = g->L;
-    uint32_t *l0 = malloc(((size_t)L->count + 1) * sizeof(*l0));
-    *n0 = 0;
-    if (!l0)
-        return NULL;
-    for (uint32_t k = 0; k < L->count; k++) {
-        if (L->nodes[k].level != 0)
-            continue;
-        uint32_t at = (*n0)++;
-        while (at > 0 && L->nodes[l0[at - 1]].row > L->nodes[k].row) {
-            l0[at] = l0[at - 1];
-            at--;
-        }
-        l0[at] = k;
-    }
-    return l0;
-}
-
-uint32_t mw_dec_conceal_index(const dseg *g, const uint32_t *l0, uint32_t n0, uint32_t i)
-{
-    uint32_t lo = 0, hi = n0, row = g->L->nodes[i].row;
+    uint32_t lo = 0, hi = L->nlevel0, row = L->nodes[i].row;
     while (lo < hi) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if (g->L->nodes[l0[mid]].row < row)
+        if (L->nodes[L->level0[mid]].row < row)
             lo = mid + 1;
         else
             hi = mid;
@@ -113,17 +96,18 @@ uint32_t mw_dec_conceal_index(const dseg *g, const uint32_t *l0, uint32_t n0, ui
     return lo;
 }
 
-/* Rows of level 0 are the scaling coefficients in time order; their
- * values follow the motion. Node i = l0[at] at position r: linear between
+/* Rows of level 0 are the scaling coefficients in time order (the
+ * layout's level0); their values follow the motion. Node i = level0[at]
+ * at position r: linear between
  * the nearest rows below and above that have it, else carried on from the
  * two below (or above), else copied from the one there is. Only the
  * CONCEAL_REACH rows on each side are looked at: beyond, a guess is
  * worth little, and the work per position stays bounded. */
 #define CONCEAL_REACH 4
-int mw_dec_conceal_predict(const dseg *g, const uint32_t *l0, uint32_t n0, uint32_t at, uint32_t r,
-                           int below_only, float out[3])
+int mw_dec_conceal_predict(const dseg *g, uint32_t at, uint32_t r, int below_only, float out[3])
 {
     const mw_layout *L = g->L;
+    const uint32_t *l0 = L->level0, n0 = L->nlevel0;
     uint32_t i = l0[at], row = L->nodes[i].row;
     int32_t lo[2] = {-1, -1}, hi[2] = {-1, -1};
     for (uint32_t k = at, n = 0; k-- > 0 && n < CONCEAL_REACH && lo[1] < 0; n++) {
@@ -153,13 +137,13 @@ int mw_dec_conceal_predict(const dseg *g, const uint32_t *l0, uint32_t n0, uint3
 }
 
 /* Fills the positions node i lacks, within the caller's memory bound. */
-static int predict_node(mw_decoder *d, dseg *g, uint32_t i, const uint32_t *l0, uint32_t n0)
+static int predict_node(mw_decoder *d, dseg *g, uint32_t i)
 {
-    uint32_t at = mw_dec_conceal_index(g, l0, n0, i);
+    uint32_t at = mw_dec_conceal_index(g, i);
     uint64_t most = BLOCK_VALUES * sizeof(float) + (uint64_t)d->nblocks * sizeof(float *);
     for (uint32_t r = 0; r < d->h.nv; r++) {
         float v[3];
-        if (has_position(g, i, r) || !mw_dec_conceal_predict(g, l0, n0, at, r, 0, v))
+        if (has_position(g, i, r) || !mw_dec_conceal_predict(g, at, r, 0, v))
             continue; /* held, or nobody has it: it stays zero */
         float **blocks = g->coef[i];
         if ((!blocks || !blocks[r / BLOCK_VERTS]) && d->mem + most > d->s.max_memory)
@@ -172,25 +156,26 @@ static int predict_node(mw_decoder *d, dseg *g, uint32_t i, const uint32_t *l0, 
     return MW_OK;
 }
 
+/* Each node is decided once, at the first frame of its support asked for
+ * while it is incomplete: a cursor over the nodes by first frame, from
+ * where the last call stopped (or the first incomplete one), so that a
+ * frame costs the nodes it starts, not the segment's. */
 int mw_dec_conceal_nodes(mw_decoder *d, dseg *g, uint32_t t)
 {
     const mw_layout *L = g->L;
-    uint32_t *l0 = NULL, n0 = 0;
     int err = MW_OK;
-    if (!g->guessed && !(g->guessed = calloc(L->count, 1)))
-        return MW_ENOMEM;
-    for (uint32_t i = 0; i < L->count && err == MW_OK; i++) {
+    if (g->conceal_ptr < g->complete_ptr)
+        g->conceal_ptr = g->complete_ptr;
+    for (; g->conceal_ptr < L->count && err == MW_OK; g->conceal_ptr++) {
+        uint32_t i = L->by_start[g->conceal_ptr];
         const mw_node *nd = &L->nodes[i];
-        if (nd->level != 0 || nd->s > t || nd->se < g->freed_below || g->received[i] == d->h.nv ||
-            g->guessed[i])
+        if (nd->s > t)
+            break;
+        if (nd->level != 0 || nd->se < g->freed_below || g->received[i] == d->h.nv)
             continue;
-        if (!l0 && !(l0 = mw_dec_conceal_level0(g, &n0)))
-            return MW_ENOMEM;
-        g->guessed[i] = 1;
         d->concealed_nodes++;
-        err = predict_node(d, g, i, l0, n0);
+        err = predict_node(d, g, i);
     }
-    free(l0);
     return err;
 }
 

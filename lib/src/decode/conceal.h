@@ -21,16 +21,12 @@ void mw_dec_conceal_key_arrived(mw_decoder *d, dseg *g);
 /* Predicts the level-0 nodes of frame t of g (segment-relative) that
  * are missing over some vertices. MW_ENOMEM. */
 int mw_dec_conceal_nodes(mw_decoder *d, dseg *g, uint32_t t);
-/* The level-0 nodes of g by row (*n0 of them; the caller frees), NULL
- * when out of memory. */
-uint32_t *mw_dec_conceal_level0(const dseg *g, uint32_t *n0);
-/* Where level-0 node i is in l0 (mw_dec_conceal_level0). */
-uint32_t mw_dec_conceal_index(const dseg *g, const uint32_t *l0, uint32_t n0, uint32_t i);
-/* Predicts the values of level-0 node l0[at] at position r (3 floats)
+/* Where level-0 node i is in the layout's level0 list. */
+uint32_t mw_dec_conceal_index(const dseg *g, uint32_t i);
+/* Predicts the values of level-0 node level0[at] at position r (3 floats)
  * from the level-0 nodes of g near it that hold it, with below_only from
  * earlier rows only. 0 when none holds it. */
-int mw_dec_conceal_predict(const dseg *g, const uint32_t *l0, uint32_t n0, uint32_t at, uint32_t r,
-                           int below_only, float out[3]);
+int mw_dec_conceal_predict(const dseg *g, uint32_t at, uint32_t r, int below_only, float out[3]);
 /* Writes frame d->out_pos (vertex order), whose segment is not held, from
  * the last frames output. */
 void mw_dec_conceal_frame(mw_decoder *d, float *xyz);

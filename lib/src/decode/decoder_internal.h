@@ -62,12 +62,13 @@ typedef struct dseg {
     const mw_layout *L;
     float *key;           /* traversal order; NULL until known */
     int key_guessed;      /* key is a prediction (conceal.c), not the KEY's */
-    uint8_t *guessed;     /* per node: level-0 prediction made (conceal.c) */
     float ***coef;        /* per node: its blocks of dequantised values (NULL
                              when zero), or NULL when the node is zero so far */
     uint32_t *received;   /* per node: vertices received */
     uint8_t **vmask;      /* per node: received vertex positions (bitmap) */
     uint32_t complete_ptr;/* first entry of L->by_start not yet complete */
+    uint32_t conceal_ptr; /* first entry of L->by_start not yet decided by
+                             mw_dec_conceal_nodes */
     uint32_t freed_below; /* nodes with se < this were released */
     /* integrating pre-filters: p and v after frame acc_pos - 1 */
     uint32_t acc_pos;

@@ -127,16 +127,14 @@ void mw_dec_stand_in(mw_decoder *d, const dseg *g, uint32_t want, uint32_t r0, u
             out[i] = clamp_coef((double)q[i] * k);
     }
     double wstep = mw_node_step(step, g->L->norm[want]);
-    uint32_t n0;
-    uint32_t *l0 = wstep > 0 && isfinite(wstep) ? mw_dec_conceal_level0(g, &n0) : NULL;
-    uint32_t at = l0 ? mw_dec_conceal_index(g, l0, n0, want) : 0;
-    for (uint32_t r = r0; l0 && at < n0 && l0[at] == want && r < r1; r++) {
+    int usable = wstep > 0 && isfinite(wstep);
+    uint32_t at = mw_dec_conceal_index(g, want);
+    for (uint32_t r = r0; usable && at < g->L->nlevel0 && g->L->level0[at] == want && r < r1; r++) {
         float v[3];
-        if (mw_dec_conceal_predict(g, l0, n0, at, r, 1, v))
+        if (mw_dec_conceal_predict(g, at, r, 1, v))
             for (int c = 0; c < 3; c++)
                 out[(size_t)(r - r0) * 3 + c] = clamp_coef(v[c] / wstep);
     }
-    free(l0);
 }
 
 int mw_dec_pending_keep(mw_decoder *d, const uint8_t *data, size_t size, const mw_packet_head *p)

@@ -247,7 +247,6 @@ void mw_dec_segment_free(mw_decoder *d, dseg *g)
     free(g->coef);
     free(g->vmask);
     free(g->received);
-    free(g->guessed);
     if (g->key && g->key != d->key0)
         free(g->key);
     free(g->acc_p);

@@ -96,6 +96,7 @@ void mw_layout_free(mw_layout *L)
     free(L->by_start);
     free(L->by_end);
     free(L->prev0);
+    free(L->level0);
     memset(L, 0, sizeof(*L));
 }
 
@@ -129,8 +130,9 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
     L->by_start = malloc(m * sizeof(*L->by_start));
     L->by_end = malloc(m * sizeof(*L->by_end));
     L->prev0 = malloc(m * sizeof(*L->prev0));
+    L->level0 = malloc(m * sizeof(*L->level0));
     if (!rows || !w || !eff || !fill || !keys || !wrun || !run || !L->nodes || !L->norm ||
-        !L->frame_start || !L->by_start || !L->by_end || !L->prev0)
+        !L->frame_start || !L->by_start || !L->by_end || !L->prev0 || !L->level0)
         goto fail;
     L->n = n;
     L->J = J;
@@ -196,6 +198,8 @@ int mw_layout_build(mw_layout *L, uint32_t n, mw_order order, mw_prefilter pf,
     for (uint32_t ki = 0; ki < count; ki++) {
         uint32_t i = (uint32_t)keys[ki];
         size_t f, l;
+        if (L->nodes[i].level == 0)
+            L->level0[L->nlevel0++] = i;
         mw_bspline_basis(b, L->nodes[i].row, w, &f, &l);
         for (size_t t = f; t <= l && t < n; t++)
             if (w[t - f] != 0.0) {

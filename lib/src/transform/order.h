@@ -39,6 +39,9 @@ typedef struct mw_layout {
     uint32_t *by_end;    /* node indices sorted by se (ties by index) */
     uint32_t *prev0;     /* per node: the last level-0 node before it in
                             transmission order, MW_NO_NODE if none */
+    uint32_t *level0;    /* the level-0 node indices in row order (time order
+                            of the scaling coefficients), nlevel0 of them */
+    uint32_t nlevel0;
 } mw_layout;
 
 #define MW_NO_NODE UINT32_MAX
