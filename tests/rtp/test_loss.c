@@ -720,7 +720,7 @@ GST_START_TEST (test_loss_moving)
       frozen);
   /* Met: every frame of the source at every rate up to 20 %, random or in
    * bursts, in every run, with the header from the caps (the SDP). Not met
-   * yet, printed above: the KG targets of moving_kg_target, and a few
+   * yet, printed above: KG within 1%, 3% and 10% at 1, 5 and 20% loss, and a few
    * frames of a burst still move less than a tenth of the source. */
   fail_unless_equals_int (missing, 0);
 }

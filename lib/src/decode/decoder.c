@@ -224,8 +224,7 @@ static int take_packet(mw_decoder *d, const uint8_t *data, size_t size, int conc
         d->out_pos = g->start;
     }
     if (p.type == MW_PACKET_KEY) {
-        mw_dec_conceal_key_arrived(d, g);
-        if (p.segment != 0 && !g->key) {
+        if (p.segment != 0 && (!g->key || g->key_guessed)) {
             float *key = malloc(d->nch * sizeof(float));
             mw_reader r;
             mw_reader_init(&r, p.body, p.body_size);
@@ -233,8 +232,9 @@ static int take_packet(mw_decoder *d, const uint8_t *data, size_t size, int conc
                 return MW_ENOMEM;
             if ((err = mw_key_read(&r, &d->topo, d->ctab, d->h.version, key)) < 0) {
                 free(key);
-                return err;
+                return err; /* a guess made for the lost KEY stays */
             }
+            mw_dec_conceal_key_arrived(d, g);
             g->key = key;
         }
         return MW_OK;
