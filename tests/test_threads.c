@@ -257,6 +257,58 @@ static void close_early(const mw_anim *a)
     CHECK(enc == NULL);
 }
 
+/* Errors owed across a reset and a new header, at 2 threads: the errors of
+ * packets sent before a reset go with them (a packet sent after it
+ * answers for itself alone, as with 1 thread), and those sent before a new
+ * header are still reported (they were, at their send, with 1 thread). */
+static void errors_across_reset_and_header(const mw_anim *a)
+{
+    mw_encoder_settings s;
+    mw_encoder_default_settings(&s);
+    s.segment_frames = 30;
+    s.packet_bytes = 1400;
+    pktlist l = {0}, other = {0};
+    CHECK(encode_anim(&s, a, &l) == 0);
+    s.segment_frames = 20; /* another stream: another header */
+    CHECK(encode_anim(&s, a, &other) == 0 && other.n > 0);
+    size_t bad = first_nodes(&l, 1), next = first_nodes(&l, bad + 1);
+    CHECK(bad < l.n && next < l.n);
+    if (bad >= l.n || next >= l.n || !other.n) {
+        pktlist_free(&l);
+        pktlist_free(&other);
+        return;
+    }
+    size_t cut = l.size[bad] / 3; /* a truncated NODES packet: MW_ECORRUPT */
+    for (int header = 0; header < 2; header++) {
+        mw_decoder_settings ds;
+        mw_decoder_default_settings(&ds);
+        ds.threads = 2;
+        mw_decoder *d = NULL;
+        CHECK(mw_decoder_open(&d, &ds) == MW_OK);
+        if (!d)
+            break;
+        int errs = 0, e;
+        for (size_t i = 0; i < bad; i++)
+            errs += mw_decoder_send_packet(d, l.data[i], l.size[i]) < 0;
+        errs += mw_decoder_send_packet(d, l.data[bad], cut) < 0;
+        if (!header) {
+            mw_decoder_reset(d);
+            e = mw_decoder_send_packet(d, l.data[next], l.size[next]);
+            CHECKF(e == MW_OK, "after a reset, a whole packet answered %d", e);
+            e = mw_decoder_flush(d);
+            CHECKF(e == MW_OK, "after a reset, flush answered %d", e);
+        } else {
+            errs += mw_decoder_send_packet(d, other.data[0], other.size[0]) < 0;
+            while ((e = mw_decoder_flush(d)) < 0)
+                errs++;
+            CHECKF(errs == 1, "%d errors reported across a new header, not 1", errs);
+        }
+        mw_decoder_close(&d);
+    }
+    pktlist_free(&l);
+    pktlist_free(&other);
+}
+
 int main(void)
 {
     mw_anim cloth;
@@ -277,6 +329,7 @@ int main(void)
     s.effort = 1;
     run_input(&cloth, &s, "cloth 48 frames segment 16 effort 1");
     close_early(&cloth);
+    errors_across_reset_and_header(&cloth);
     mw_anim_free(&cloth);
 
     const char *dir = check_data_dir();

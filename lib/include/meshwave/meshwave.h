@@ -274,7 +274,10 @@ typedef struct mw_decoder_settings {
                                 Frames are the same at every count. With more than one,
                                 NODES packets are decoded in the background while more are
                                 sent (send several before asking for frames), and an error
-                                in one comes back later (mw_decoder_flush) */
+                                in one comes back later (mw_decoder_flush). Their decoded
+                                values, kept from packet to packet, add at most another
+                                quarter of max_memory, and each thread a copy of the
+                                mesh's prediction tables */
     uint32_t reserved[6];
 } mw_decoder_settings;
 
@@ -367,7 +370,8 @@ MW_API int mw_decoder_get_frame(mw_decoder *dec, mw_frame_mode mode, float *xyz,
  * has already released (behind the output) cannot be revisited: MW_EINVAL. */
 MW_API int mw_decoder_seek(mw_decoder *dec, uint64_t frame);
 
-/* Drops everything but the header, e.g. after a flushing seek. */
+/* Drops everything but the header, e.g. after a flushing seek, and the
+ * errors of packets sent before it that no call has returned yet. */
 MW_API void mw_decoder_reset(mw_decoder *dec);
 
 /* Declares that no more packets will come: frames become final as they are. */

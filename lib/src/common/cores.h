@@ -12,8 +12,8 @@
 
 static inline unsigned mw_threads_resolve(uint32_t threads)
 {
-    if (threads)
-        return threads > MW_THREADS_MAX ? MW_THREADS_MAX : threads;
+    if (threads) /* within MW_THREADS_MAX: both settings checks see to it */
+        return threads;
     long n = sysconf(_SC_NPROCESSORS_ONLN);
     return n < 1 ? 1 : n > MW_THREADS_MAX ? MW_THREADS_MAX : (unsigned)n;
 }

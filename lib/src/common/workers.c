@@ -21,6 +21,13 @@ int mw_workers_start(mw_workers *w, unsigned threads, void *(*fn)(void *), void 
     }
     while (w->n < threads && pthread_create(&w->tid[w->n], NULL, fn, arg) == 0)
         w->n++;
+    if (threads && !w->n) {
+        /* Not one: the caller does without. */
+        pthread_cond_destroy(&w->cond);
+        pthread_mutex_destroy(&w->lock);
+        free(w->tid);
+        return MW_ENOMEM;
+    }
     return MW_OK;
 }
 

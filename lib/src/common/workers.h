@@ -19,7 +19,7 @@ typedef struct mw_workers {
 
 /* Starts up to threads workers running fn(arg); fewer when the system
  * refuses more (the caller's thread then does their work). MW_OK, or
- * MW_ENOMEM with nothing to stop. */
+ * MW_ENOMEM with nothing to stop, also when not one would start. */
 int mw_workers_start(mw_workers *w, unsigned threads, void *(*fn)(void *), void *arg);
 /* With the lock held: waits until a job is queued (*run < *tail, both
  * counting the jobs of the caller's queue) or quit. 1 for a job, 0 to quit. */

@@ -86,10 +86,9 @@ static void drain(mw_decoder *d)
         mw_dec_pool_drain(d->pool);
 }
 
-void mw_decoder_reset(mw_decoder *d)
+/* Everything of the stream but its header; the errors owed stay. */
+static void reset_stream(mw_decoder *d)
 {
-    if (!d)
-        return;
     drain(d);
     mw_dec_chain_drop(d);
     mw_dec_segments_drop(d);
@@ -100,6 +99,14 @@ void mw_decoder_reset(mw_decoder *d)
     d->ended = 0;
     d->end_total = 0;
     d->nhist = 0;
+}
+
+void mw_decoder_reset(mw_decoder *d)
+{
+    if (!d)
+        return;
+    reset_stream(d);
+    d->nerrs = 0; /* owed for packets the caller has just abandoned */
 }
 
 void mw_decoder_close(mw_decoder **pd)
@@ -130,7 +137,7 @@ static int take_header(mw_decoder *d, const uint8_t *data, size_t size)
         return MW_ELIMIT;
     /* A different header starts a new stream. */
     drop_header(d);
-    mw_decoder_reset(d);
+    reset_stream(d); /* what the old stream's packets failed is still owed */
     d->header_bytes = malloc(size);
     d->tris = malloc(((size_t)h.nt * 3 + 1) * sizeof(*d->tris));
     d->nch = (size_t)h.nv * 3;
@@ -340,10 +347,9 @@ int mw_decoder_flush(mw_decoder *d)
 {
     if (!d)
         return MW_EINVAL;
-    if (!d->pool)
-        return MW_OK;
-    mw_dec_pool_drain(d->pool);
-    return mw_dec_pool_report(d->pool);
+    if (d->pool)
+        mw_dec_pool_drain(d->pool);
+    return mw_dec_report(d);
 }
 
 /* ---- frames ---- */

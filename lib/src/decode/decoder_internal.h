@@ -54,6 +54,10 @@ _Static_assert(BLOCK_VALUES == MW_DSP_BLOCK, "the block loop's count is a block"
 #define BATCH_FRAMES 8
 #define BATCH_BYTES ((size_t)16 << 20)
 
+/* Errors kept for reporting; a stream that fails more often between two
+ * calls loses the latest (each call reports one). */
+#define MW_DEC_MAX_ERRORS 64
+
 typedef struct dseg {
     uint32_t index;
     uint64_t start;
@@ -164,6 +168,11 @@ struct mw_decoder {
     int32_t *last0_res;   /* nch values: the coder's residuals of a packet's last level-0 node */
     unsigned threads;     /* workers for a stream (s.threads resolved); 1: none */
     struct mw_dec_pool *pool; /* threads.h; NULL without workers */
+    /* Errors of packets taken in the background that no call has returned
+     * yet, oldest first (threads.c). Here rather than in the pool: a new
+     * header replaces the pool, and these are still owed to the caller. */
+    int errs[MW_DEC_MAX_ERRORS];
+    unsigned nerrs;
     /* conceal.c: the last frames output that a prediction may start from
      * (vertex order, hist[0] the latest), and what was predicted. */
     float *hist[2];

@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const mw_layout *get_layout(mw_decoder *d, uint32_t n, uint32_t levels)
+const mw_layout *mw_dec_layout_get(mw_decoder *d, uint32_t n, uint32_t levels)
 {
     for (unsigned i = 0; i < MAX_LAYOUTS; i++)
         if (d->layouts[i].n == n && d->layouts[i].levels == levels)
@@ -94,7 +94,7 @@ int mw_dec_segment_get(mw_decoder *d, const mw_packet_head *p, dseg **out)
         return MW_EAGAIN;
     if (d->nsegs >= MAX_SEGMENTS)
         return MW_ELIMIT;
-    const mw_layout *L = get_layout(d, p->seg_frames, levels);
+    const mw_layout *L = mw_dec_layout_get(d, p->seg_frames, levels);
     if (!L)
         return MW_ENOMEM;
     dseg *g = calloc(1, sizeof(*g));

@@ -20,6 +20,10 @@ dseg *mw_dec_segment_find(mw_decoder *d, uint64_t frame);
 uint32_t mw_dec_segment_complete(const dseg *g);
 void mw_dec_segment_free(mw_decoder *d, dseg *g);
 void mw_dec_segments_drop(mw_decoder *d);
+/* The layout of segments of n frames and that many levels, from the cache
+ * (built into it, evicting one no held segment uses), or NULL when it
+ * cannot be built or every cached one is in use. */
+const mw_layout *mw_dec_layout_get(mw_decoder *d, uint32_t n, uint32_t levels);
 /* Frees the cached layouts; only when no segment is held. */
 void mw_dec_layouts_free(mw_decoder *d);
 /* Advances d->complete over the segments that follow one another. */

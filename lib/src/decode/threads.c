@@ -6,6 +6,8 @@
 #include "common/packet.h"
 #include "common/workers.h"
 #include "decode/refs.h"
+#include "decode/nodes.h"
+#include "decode/segments.h"
 #include "entropy/coefcode.h"
 
 /* Packets queued at once: two a thread, enough to keep each busy while the
@@ -14,11 +16,6 @@
  * taken (a guess the taking checks anyway). */
 #define MAX_JOBS REF_SLOTS
 #define JOBS_PER_THREAD 2
-/* Errors kept for reporting; a stream that fails more often between two
- * calls loses the latest (each call reports one). */
-#define MAX_ERRORS 64
-/* Layouts of the segments being planned (most streams use one or two). */
-#define POOL_LAYOUTS 2
 
 typedef enum job_state { JOB_QUEUED, JOB_RUNNING, JOB_DONE } job_state;
 
@@ -66,13 +63,8 @@ struct mw_dec_pool {
     uint64_t head, tail;  /* queued: [head, tail), job s at jobs[s % pl->max_jobs] */
     uint64_t run;         /* the next one a worker takes */
     job *current;         /* the one being taken */
-    int errs[MAX_ERRORS]; /* errors not reported yet, oldest first */
-    unsigned nerrs;
     size_t job_bytes;     /* most bytes of values one job may hold */
     unsigned max_jobs;    /* queued at once */
-    mw_layout layout[POOL_LAYOUTS];
-    uint32_t layout_n[POOL_LAYOUTS], layout_levels[POOL_LAYOUTS];
-    unsigned layout_next;
 };
 
 /* ---- workers ---- */
@@ -159,22 +151,6 @@ static void *worker(void *arg)
 
 /* ---- planning a job (the calling thread) ---- */
 
-static const mw_layout *pool_layout(mw_dec_pool *pl, uint32_t n, uint32_t levels)
-{
-    for (unsigned i = 0; i < POOL_LAYOUTS; i++)
-        if (pl->layout_n[i] == n && pl->layout_levels[i] == levels)
-            return &pl->layout[i];
-    unsigned i = pl->layout_next;
-    pl->layout_next = (i + 1) % POOL_LAYOUTS;
-    mw_layout_free(&pl->layout[i]);
-    pl->layout_n[i] = 0;
-    if (mw_layout_build(&pl->layout[i], n, pl->d->h.order, pl->d->h.prefilter, levels) < 0)
-        return NULL;
-    pl->layout_n[i] = n;
-    pl->layout_levels[i] = levels;
-    return &pl->layout[i];
-}
-
 /* *buf with room for n bytes, grown as needed; NULL when it cannot be. */
 static void *room(void *pbuf, size_t *cap, size_t n)
 {
@@ -254,38 +230,32 @@ static int plan_job(mw_dec_pool *pl, job *j)
     uint32_t levels = j->p.levels ? j->p.levels : d->h.levels;
     if (levels > d->h.levels || (d->h.segment_frames && j->p.seg_frames > d->h.segment_frames))
         return 0;
-    const mw_layout *L = pool_layout(pl, j->p.seg_frames, levels);
+    /* The decoder's own cache (this is its thread): the layout is used
+     * only while planning, and the taking needs the same one. */
+    const mw_layout *L = mw_dec_layout_get(d, j->p.seg_frames, levels);
     if (!L || (uint64_t)j->p.node_first + j->p.node_count > L->count ||
         (uint64_t)j->p.vtx_first + j->p.vtx_count > d->h.nv || !j->p.node_count)
         return 0;
     j->vals = (size_t)j->p.vtx_count * 3;
-    if ((uint64_t)j->p.node_count * j->vals * sizeof(int32_t) > pl->job_bytes)
+    if ((uint64_t)j->p.node_count * j->vals * sizeof(int32_t) > pl->job_bytes ||
+        !ROOM(j, level, j->p.node_count))
         return 0;
-    int chaining = d->h.version >= 2 && d->h.profile == MW_PROFILE_DEFAULT;
-    j->last0 = MW_NO_NODE;
-    for (uint32_t k = 0; chaining && k < j->p.node_count; k++)
-        if (L->nodes[j->p.node_first + k].level == 0)
-            j->last0 = k;
-    if (j->p.flags & MW_NODES_CHAINED) {
-        uint32_t want = L->prev0[j->p.node_first];
-        if (!chaining || j->last0 == MW_NO_NODE || want == MW_NO_NODE || !plan_ref(pl, j, want))
-            return 0;
-    }
-    if (!ROOM(j, level, j->p.node_count) || !ROOM(j, nz, j->p.node_count) ||
-        !ROOM(j, q, (size_t)j->p.node_count * j->vals) ||
-        (j->last0 != MW_NO_NODE && !ROOM(j, res, j->vals)))
+    /* What the taking will ask of the reference (nodes.c). */
+    uint32_t want;
+    j->last0 = mw_dec_packet_nodes(d, L, &j->p, j->level, &want);
+    if (j->p.flags & MW_NODES_CHAINED && (want == MW_NO_NODE || !plan_ref(pl, j, want)))
         return 0;
-    for (uint32_t k = 0; k < j->p.node_count; k++)
-        j->level[k] = (uint8_t)L->nodes[j->p.node_first + k].level;
-    return 1;
+    return ROOM(j, nz, j->p.node_count) && ROOM(j, q, (size_t)j->p.node_count * j->vals) &&
+           (j->last0 == MW_NO_NODE || ROOM(j, res, j->vals));
 }
 
 /* ---- taking, in order (the calling thread) ---- */
 
 static void keep_error(mw_dec_pool *pl, int err)
 {
-    if (err < 0 && pl->nerrs < MAX_ERRORS)
-        pl->errs[pl->nerrs++] = err;
+    mw_decoder *d = pl->d;
+    if (err < 0 && d->nerrs < MW_DEC_MAX_ERRORS)
+        d->errs[d->nerrs++] = err;
 }
 
 /* Waiting for the packet to take, the calling thread decodes the next
@@ -322,12 +292,12 @@ static int head_ready(mw_dec_pool *pl)
     return ready;
 }
 
-int mw_dec_pool_report(mw_dec_pool *pl)
+int mw_dec_report(mw_decoder *d)
 {
-    if (!pl->nerrs)
+    if (!d->nerrs)
         return MW_OK;
-    int err = pl->errs[0];
-    memmove(pl->errs, pl->errs + 1, --pl->nerrs * sizeof(*pl->errs));
+    int err = d->errs[0];
+    memmove(d->errs, d->errs + 1, --d->nerrs * sizeof(*d->errs));
     return err;
 }
 
@@ -346,12 +316,11 @@ int mw_dec_pool_send(mw_dec_pool *pl, const uint8_t *data, size_t size)
     while (pl->tail - pl->head == pl->max_jobs || j->readers)
         take_head(pl);
     job_clear(j);
-    j->pool = pl;
     if (!ROOM(j, data, size)) {
         /* Not queued: taken now, in its turn. */
         mw_dec_pool_drain(pl);
         keep_error(pl, pl->take(pl->d, data, size));
-        return mw_dec_pool_report(pl);
+        return mw_dec_report(pl->d);
     }
     memcpy(j->data, data, size);
     j->size = size;
@@ -365,7 +334,7 @@ int mw_dec_pool_send(mw_dec_pool *pl, const uint8_t *data, size_t size)
     pl->tail++;
     pthread_cond_broadcast(&pl->w.cond);
     pthread_mutex_unlock(&pl->w.lock);
-    return mw_dec_pool_report(pl);
+    return mw_dec_report(pl->d);
 }
 
 int mw_dec_coef_read(mw_decoder *d, const mw_packet_head *p, const mw_coefblock *b,
@@ -403,8 +372,6 @@ void mw_dec_pool_stop(mw_dec_pool **ppl)
     mw_dec_pool *pl = *ppl;
     mw_dec_pool_drain(pl);
     mw_workers_stop(&pl->w);
-    for (unsigned i = 0; i < POOL_LAYOUTS; i++)
-        mw_layout_free(&pl->layout[i]);
     for (unsigned i = 0; i < MAX_JOBS; i++)
         job_free(&pl->jobs[i]);
     free(pl);
@@ -419,6 +386,8 @@ int mw_dec_pool_start(mw_dec_pool **out, mw_decoder *d, unsigned threads, mw_dec
         return MW_ENOMEM;
     pl->d = d;
     pl->take = take;
+    for (unsigned i = 0; i < MAX_JOBS; i++)
+        pl->jobs[i].pool = pl;
     /* The values queued stay within a quarter of the caller's bound. */
     pl->job_bytes = (size_t)(d->s.max_memory / 4 / MAX_JOBS);
     pl->max_jobs = (threads + 1) * JOBS_PER_THREAD < MAX_JOBS ? (threads + 1) * JOBS_PER_THREAD

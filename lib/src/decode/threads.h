@@ -30,8 +30,8 @@ typedef int (*mw_dec_take_fn)(mw_decoder *d, const uint8_t *data, size_t size);
  * tables are built from d->topo); the calling thread is one more. MW_OK or
  * MW_ENOMEM. */
 int mw_dec_pool_start(mw_dec_pool **out, mw_decoder *d, unsigned threads, mw_dec_take_fn take);
-/* Takes the queued packets (without reporting their errors), then stops
- * the workers; takes NULL; clears *pool. */
+/* Takes the queued packets (their errors stay in the decoder, for the
+ * next report), then stops the workers; takes NULL; clears *pool. */
 void mw_dec_pool_stop(mw_dec_pool **pool);
 
 /* Queues a packet (copied) and takes the queued ones that are ready. MW_OK
@@ -40,9 +40,9 @@ void mw_dec_pool_stop(mw_dec_pool **pool);
 int mw_dec_pool_send(mw_dec_pool *pool, const uint8_t *data, size_t size);
 /* Takes every queued packet; their errors wait for the next report. */
 void mw_dec_pool_drain(mw_dec_pool *pool);
-/* The oldest error of a packet taken that no call has returned yet, or
- * MW_OK; forgets it. */
-int mw_dec_pool_report(mw_dec_pool *pool);
+/* The oldest error of a packet taken in the background that no call has
+ * returned yet (d->errs), or MW_OK; forgets it. */
+int mw_dec_report(mw_decoder *d);
 
 /* What nodes.c calls instead of mw_coef_read: the nodes a worker decoded
  * for this packet, when it decoded them with exactly b, else mw_coef_read. */

@@ -136,11 +136,11 @@ int mw_encoder_open(mw_encoder **out, const mw_encoder_settings *s, uint32_t num
         e->bmax[a] = -INFINITY;
     }
     unsigned threads = mw_threads_resolve(e->s.threads);
+    /* Without workers (none could start) it codes as with threads 1: the
+     * same packets. */
     if (threads > 1 && mw_enc_pool_start(&e->pool, &e->s, &e->topo, e->plan_segments, &e->sc,
-                                         threads - 1) < 0) {
-        mw_encoder_close(&e);
-        return MW_ENOMEM;
-    }
+                                         threads - 1) < 0)
+        e->pool = NULL;
     *out = e;
     return MW_OK;
 }

@@ -71,6 +71,15 @@ static void number(mw_enc_pool *pl)
     }
 }
 
+/* The head batch is collected: under the lock, as the workers' number()
+ * reads head. */
+static void advance_head(mw_enc_pool *pl)
+{
+    pthread_mutex_lock(&pl->w.lock);
+    pl->head++;
+    pthread_mutex_unlock(&pl->w.lock);
+}
+
 /* Plans and codes one batch; the lock is held on entry and on return. */
 static void run_job(mw_enc_pool *pl, ejob *j, mw_segenc *sc)
 {
@@ -162,7 +171,7 @@ int mw_enc_pool_collect(mw_enc_pool *pl, unsigned keep, mw_packet_sink sink, voi
             err = sink(sink_ctx, &j->pk[i], &j->meta[i]); /* takes the buffer */
         *next_index = j->b.index + j->b.plan.parts;
         job_release(j, i);
-        pl->head++;
+        advance_head(pl);
     }
     return err;
 }
@@ -201,7 +210,8 @@ void mw_enc_pool_stop(mw_enc_pool **ppl)
     pthread_mutex_unlock(&pl->w.lock);
     while (pl->head < pl->tail) {
         wait_head(pl);
-        job_release(&pl->jobs[pl->head++ % pl->max_jobs], 0);
+        job_release(&pl->jobs[pl->head % pl->max_jobs], 0);
+        advance_head(pl);
     }
     mw_workers_stop(&pl->w);
     free(pl->jobs);
