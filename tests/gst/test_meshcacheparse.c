@@ -441,6 +441,20 @@ seek_and_check (GstElement * pipeline, GstElement * sink, Cow * c,
   gst_sample_unref (s);
 }
 
+/* desc, paused and prerolled; *sink its appsink "sink" (a reference). */
+static GstElement *
+paused_pipeline (const gchar * desc, GstElement ** sink)
+{
+  GstElement *pipeline = gst_parse_launch (desc, NULL);
+
+  fail_unless (pipeline != NULL);
+  *sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");
+  gst_element_set_state (pipeline, GST_STATE_PAUSED);
+  fail_unless_equals_int (gst_element_get_state (pipeline, NULL, NULL, -1),
+      GST_STATE_CHANGE_SUCCESS);
+  return pipeline;
+}
+
 static void
 run_seek (const gchar * via)
 {
@@ -452,12 +466,7 @@ run_seek (const gchar * via)
   SKIP_IF_NULL (cow_load (&c) ? c.pc2 : NULL, "MESHWAVE_DATA cow.pc2");
   desc = g_strdup_printf ("filesrc location=\"%s\" %s ! meshcacheparse "
       "topology-location=\"%s\" ! appsink name=sink sync=false", c.pc2, via, c.obj);
-  pipeline = gst_parse_launch (desc, NULL);
-  fail_unless (pipeline != NULL);
-  sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");
-  gst_element_set_state (pipeline, GST_STATE_PAUSED);
-  fail_unless_equals_int (gst_element_get_state (pipeline, NULL, NULL, -1),
-      GST_STATE_CHANGE_SUCCESS);
+  pipeline = paused_pipeline (desc, &sink);
 
   fail_unless (gst_element_query_duration (pipeline, GST_FORMAT_TIME, &dur));
   fail_unless_equals_int64 (dur, 204 * 40 * GST_MSECOND);
@@ -598,12 +607,7 @@ GST_START_TEST (test_key_unit_seek_30fps)
   path = write_temp (dir, "cow.mdd", m, size);
   desc = g_strdup_printf ("filesrc location=\"%s\" ! meshcacheparse ! "
       "appsink name=sink sync=false", path);
-  pipeline = gst_parse_launch (desc, NULL);
-  fail_unless (pipeline != NULL);
-  sink = gst_bin_get_by_name (GST_BIN (pipeline), "sink");
-  gst_element_set_state (pipeline, GST_STATE_PAUSED);
-  fail_unless_equals_int (gst_element_get_state (pipeline, NULL, NULL, -1),
-      GST_STATE_CHANGE_SUCCESS);
+  pipeline = paused_pipeline (desc, &sink);
   fail_unless (gst_element_seek_simple (pipeline, GST_FORMAT_TIME,
           GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_KEY_UNIT, t25));
   fail_unless_equals_int (gst_element_get_state (pipeline, NULL, NULL, -1),
